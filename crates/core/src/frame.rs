@@ -1,0 +1,336 @@
+//! One AR frame as the AR framework delivers it: the context every stage reads.
+
+use nalgebra::{Isometry3, Point3, Vector3};
+
+use crate::camera::Intrinsics;
+use crate::conventions::validate_isometry;
+use crate::error::{Error, Result, check_finite};
+
+/// The direction of gravity (pointing down), in the world or in the camera frame.
+///
+/// ARCore/ARKit worlds are gravity-aligned with y up, so their gravity is
+/// [`Gravity::arcore_world`] = `(0, −1, 0)` in the world; Android's `TYPE_GRAVITY` sensor, after
+/// remapping its axes to the OpenCV camera frame, gives it directly in the camera frame.
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(rename_all = "snake_case"))]
+pub enum Gravity {
+    /// Gravity expressed in the world frame of `world_from_camera`.
+    InWorld(Vector3<f64>),
+    /// Gravity expressed in the (OpenCV) camera frame.
+    InCamera(Vector3<f64>),
+}
+
+impl Gravity {
+    /// Gravity of an ARCore/ARKit world (y up): `(0, −1, 0)` in the world.
+    pub fn arcore_world() -> Self {
+        Gravity::InWorld(Vector3::new(0.0, -1.0, 0.0))
+    }
+
+    /// Checks that the vector is finite and non-zero.
+    pub fn validate(&self) -> Result<()> {
+        let (field, v) = match self {
+            Gravity::InWorld(v) => ("gravity_in_world", v),
+            Gravity::InCamera(v) => ("gravity_in_camera", v),
+        };
+        for (axis, c) in ["x", "y", "z"].iter().zip(v.iter()) {
+            check_finite(|| format!("{field}.{axis}"), *c)?;
+        }
+        if v.norm_squared() == 0.0 {
+            return Err(Error::ZeroVector {
+                field: field.into(),
+            });
+        }
+        Ok(())
+    }
+
+    /// The unit gravity direction in the camera frame, `camera_from_world · g_world`.
+    /// Fails on a zero or non-finite vector.
+    pub fn in_camera(&self, world_from_camera: &Isometry3<f64>) -> Result<Vector3<f64>> {
+        self.validate()?;
+        let v = match self {
+            Gravity::InWorld(g) => world_from_camera.rotation.inverse_transform_vector(g),
+            Gravity::InCamera(g) => *g,
+        };
+        v.try_normalize(0.0).ok_or_else(|| Error::ZeroVector {
+            field: "gravity".into(),
+        })
+    }
+
+    /// The unit gravity direction in the world frame, `world_from_camera · g_camera`.
+    pub fn in_world(&self, world_from_camera: &Isometry3<f64>) -> Result<Vector3<f64>> {
+        self.validate()?;
+        let v = match self {
+            Gravity::InWorld(g) => *g,
+            Gravity::InCamera(g) => world_from_camera.rotation.transform_vector(g),
+        };
+        v.try_normalize(0.0).ok_or_else(|| Error::ZeroVector {
+            field: "gravity".into(),
+        })
+    }
+}
+
+/// A borrowed interleaved RGB8 image (row-major, `stride` bytes per row).
+#[derive(Debug, Clone, Copy)]
+pub struct ImageView<'a> {
+    data: &'a [u8],
+    width: u32,
+    height: u32,
+    stride: usize,
+}
+
+impl<'a> ImageView<'a> {
+    /// A tightly packed RGB8 view (`stride = 3 · width`).
+    pub fn rgb8(data: &'a [u8], width: u32, height: u32) -> Result<Self> {
+        Self::rgb8_with_stride(data, width, height, 3 * width as usize)
+    }
+
+    /// An RGB8 view with an explicit row stride in bytes (≥ `3 · width`).
+    pub fn rgb8_with_stride(
+        data: &'a [u8],
+        width: u32,
+        height: u32,
+        stride: usize,
+    ) -> Result<Self> {
+        let row = 3 * width as usize;
+        let needed = if height == 0 {
+            0
+        } else {
+            stride * (height as usize - 1) + row
+        };
+        if width == 0 || height == 0 || stride < row || data.len() < needed {
+            return Err(Error::ImageSize {
+                width,
+                height,
+                stride,
+                needed,
+                len: data.len(),
+            });
+        }
+        Ok(ImageView {
+            data,
+            width,
+            height,
+            stride,
+        })
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// Row stride in bytes.
+    pub fn stride(&self) -> usize {
+        self.stride
+    }
+
+    /// The raw bytes (at least `stride · (height − 1) + 3 · width`).
+    pub fn data(&self) -> &'a [u8] {
+        self.data
+    }
+
+    /// One row of `3 · width` bytes.
+    pub fn row(&self, y: u32) -> &'a [u8] {
+        let start = y as usize * self.stride;
+        &self.data[start..start + 3 * self.width as usize]
+    }
+}
+
+/// One AR frame: the context struct every stage receives (fields may be added in later
+/// versions, so build it with [`ArFrame::new`] and the `with_*` methods).
+///
+/// ```
+/// use ardet_core::{ArFrame, Gravity, Intrinsics};
+/// use nalgebra::{Isometry3, Point3};
+/// let points = [Point3::new(0.0, 0.0, 2.0)];
+/// let frame = ArFrame::new(
+///     Intrinsics::new(500.0, 500.0, 320.0, 240.0, 640, 480)?,
+///     Isometry3::identity(),
+///     Gravity::InCamera(nalgebra::Vector3::y()),
+/// )
+/// .with_points(&points)
+/// .with_index(7);
+/// frame.validate()?;
+/// # Ok::<(), ardet_core::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
+pub struct ArFrame<'a> {
+    /// Frame index within the session.
+    pub index: u64,
+    /// Capture time in seconds.
+    pub timestamp_s: f64,
+    /// Camera intrinsics `K` of the original image.
+    pub intrinsics: Intrinsics,
+    /// Camera pose, OpenCV camera convention (use [`crate::from_arcore`] / [`crate::from_arkit`]).
+    pub world_from_camera: Isometry3<f64>,
+    /// Direction of gravity.
+    pub gravity: Gravity,
+    /// The AR framework's sparse feature points of this frame, metric, in the world frame.
+    pub points_in_world: &'a [Point3<f64>],
+    /// The original RGB image, when there is one (benchmarks and replays run without).
+    pub image: Option<ImageView<'a>>,
+}
+
+impl<'a> ArFrame<'a> {
+    /// A frame without points or image, index 0, time 0.
+    pub fn new(
+        intrinsics: Intrinsics,
+        world_from_camera: Isometry3<f64>,
+        gravity: Gravity,
+    ) -> Self {
+        ArFrame {
+            index: 0,
+            timestamp_s: 0.0,
+            intrinsics,
+            world_from_camera,
+            gravity,
+            points_in_world: &[],
+            image: None,
+        }
+    }
+
+    /// Sets the frame index.
+    pub fn with_index(mut self, index: u64) -> Self {
+        self.index = index;
+        self
+    }
+
+    /// Sets the capture time.
+    pub fn with_timestamp_s(mut self, timestamp_s: f64) -> Self {
+        self.timestamp_s = timestamp_s;
+        self
+    }
+
+    /// Sets the sparse points (world frame).
+    pub fn with_points(mut self, points_in_world: &'a [Point3<f64>]) -> Self {
+        self.points_in_world = points_in_world;
+        self
+    }
+
+    /// Sets the image.
+    pub fn with_image(mut self, image: ImageView<'a>) -> Self {
+        self.image = Some(image);
+        self
+    }
+
+    /// The camera centre in the world (the translation of `world_from_camera`).
+    pub fn camera_center(&self) -> Point3<f64> {
+        Point3::from(self.world_from_camera.translation.vector)
+    }
+
+    /// Rejects what no stage can work with: NaN/inf anywhere, bad intrinsics, a pose whose
+    /// rotation is not a rotation, zero gravity, an image whose size disagrees with `K`.
+    pub fn validate(&self) -> Result<()> {
+        check_finite(|| "timestamp_s".into(), self.timestamp_s)?;
+        self.intrinsics.validate()?;
+        validate_isometry("world_from_camera", &self.world_from_camera)?;
+        self.gravity.validate()?;
+        for (i, p) in self.points_in_world.iter().enumerate() {
+            for (axis, c) in ["x", "y", "z"].iter().zip(p.coords.iter()) {
+                check_finite(|| format!("points_in_world[{i}].{axis}"), *c)?;
+            }
+        }
+        if let Some(image) = &self.image
+            && (image.width() != self.intrinsics.width || image.height() != self.intrinsics.height)
+        {
+            return Err(Error::ImageSize {
+                width: self.intrinsics.width,
+                height: self.intrinsics.height,
+                stride: image.stride(),
+                needed: image.stride() * self.intrinsics.height as usize,
+                len: image.data().len(),
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use nalgebra::{Translation3, UnitQuaternion};
+
+    fn k() -> Intrinsics {
+        Intrinsics::new(500.0, 500.0, 320.0, 240.0, 640, 480).unwrap()
+    }
+
+    #[test]
+    fn gravity_world_to_camera_for_a_level_camera() {
+        // Camera looking along world +x, OpenCV camera y (down) = world -y.
+        let pose = crate::from_arcore(
+            &crate::conventions::column_major(&nalgebra::Matrix4::from(
+                UnitQuaternion::from_axis_angle(&Vector3::y_axis(), -std::f64::consts::FRAC_PI_2)
+                    .to_homogeneous(),
+            )),
+            crate::ArMatrix::Pose,
+        )
+        .unwrap();
+        let g = Gravity::arcore_world().in_camera(&pose).unwrap();
+        assert!((g - Vector3::new(0.0, 1.0, 0.0)).norm() < 1e-12, "{g:?}");
+        let back = Gravity::InCamera(g).in_world(&pose).unwrap();
+        assert!((back - Vector3::new(0.0, -1.0, 0.0)).norm() < 1e-12);
+    }
+
+    #[test]
+    fn zero_and_nan_gravity_are_errors() {
+        let pose = Isometry3::identity();
+        assert!(matches!(
+            Gravity::InWorld(Vector3::zeros()).in_camera(&pose),
+            Err(Error::ZeroVector { .. })
+        ));
+        assert!(matches!(
+            Gravity::InCamera(Vector3::new(0.0, f64::NAN, 0.0)).in_camera(&pose),
+            Err(Error::NonFinite { ref field, .. }) if field == "gravity_in_camera.y"
+        ));
+    }
+
+    #[test]
+    fn frame_validation_names_the_bad_point() {
+        let points = [
+            Point3::new(0.0, 0.0, 1.0),
+            Point3::new(0.0, f64::INFINITY, 1.0),
+        ];
+        let frame =
+            ArFrame::new(k(), Isometry3::identity(), Gravity::arcore_world()).with_points(&points);
+        let err = frame.validate().unwrap_err();
+        assert!(
+            matches!(err, Error::NonFinite { ref field, .. } if field == "points_in_world[1].y"),
+            "{err}"
+        );
+    }
+
+    #[test]
+    fn frame_validation_rejects_nan_pose() {
+        let pose = Isometry3::from_parts(
+            Translation3::new(f64::NAN, 0.0, 0.0),
+            UnitQuaternion::identity(),
+        );
+        let frame = ArFrame::new(k(), pose, Gravity::arcore_world());
+        assert!(matches!(frame.validate(), Err(Error::NonFinite { .. })));
+    }
+
+    #[test]
+    fn image_view_checks_its_buffer() {
+        let data = vec![0u8; 3 * 4 * 2];
+        assert!(ImageView::rgb8(&data, 4, 2).is_ok());
+        assert!(matches!(
+            ImageView::rgb8(&data, 4, 3),
+            Err(Error::ImageSize { .. })
+        ));
+        assert!(matches!(
+            ImageView::rgb8(&data, 0, 3),
+            Err(Error::ImageSize { .. })
+        ));
+        let view = ImageView::rgb8(&data, 4, 2).unwrap();
+        let frame =
+            ArFrame::new(k(), Isometry3::identity(), Gravity::arcore_world()).with_image(view);
+        assert!(matches!(frame.validate(), Err(Error::ImageSize { .. })));
+    }
+}

@@ -1,0 +1,4 @@
+//! # ardet-detect
+//!
+//! Detector implementations; ONNX Runtime backend behind feature onnx.
+#![deny(missing_docs)]

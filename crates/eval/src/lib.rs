@@ -1,0 +1,4 @@
+//! # ardet-eval
+//!
+//! COCO bbox evaluation identical to pycocotools, COCO JSON IO, ablation harness.
+#![deny(missing_docs)]

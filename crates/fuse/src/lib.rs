@@ -1,0 +1,4 @@
+//! # ardet-fuse
+//!
+//! final score (Eq. 10) and alternative fusers.
+#![deny(missing_docs)]

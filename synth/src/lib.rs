@@ -1,0 +1,4 @@
+//! # ardet-synth
+//!
+//! Deterministic synthetic AR sessions.
+#![deny(missing_docs)]

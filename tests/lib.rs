@@ -1,0 +1,1 @@
+//! End-to-end integration tests of ardet; each file in this folder tests one behaviour.
