@@ -58,6 +58,7 @@ mod detection;
 mod error;
 mod frame;
 mod pipeline;
+mod scale_range;
 mod stage;
 
 pub use bbox::BBox;
@@ -68,6 +69,7 @@ pub use detection::{Detection, FusedDetection, Geometry, ScaleAssessment, Uprigh
 pub use error::{Error, Result, StageKind};
 pub use frame::{ArFrame, Gravity, ImageView};
 pub use pipeline::{BoxedPipeline, FrameOutput, Pipeline};
+pub use scale_range::{ScaleRange, ScaleTable};
 pub use stage::{
     DetectContext, Detector, Factors, Fuser, MapContext, MapObservation, Orientation, ScaleContext,
     ScaleFilter, SemanticMap,
