@@ -2,3 +2,7 @@
 //!
 //! Deterministic synthetic AR sessions.
 #![deny(missing_docs)]
+
+pub mod gt;
+
+pub use gt::GtInstance;
