@@ -18,6 +18,7 @@
 //!   glance whatever their counts;
 //! - sample values must be finite and within [0, 1] (they are probabilities).
 
+mod lines;
 mod paper;
 pub(crate) mod plot;
 
@@ -27,6 +28,7 @@ use serde::Serialize;
 
 use crate::cocoeval::{CocoEval, CocoSummary, PrCurve};
 use crate::error::{Error, Result};
+pub use lines::{LINE_PLOT_SIZE, Series, write_line_plot};
 pub use paper::{PAPER_ROWS, PaperRow, paper_rows};
 use plot::{Axes, BLACK, Canvas, DARK, PALETTE};
 

@@ -1,0 +1,182 @@
+//! `ardet ablation`: the paper's ablation (Tables 1 and 2) on synthetic or recorded sessions.
+
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, Result, bail};
+use ardet::paper::Modules;
+use ardet_eval::report::Report;
+use ardet_scale::ScaleDb;
+use ardet_synth::generate::{SynthConfig, generate_dataset};
+use ardet_synth::session::Session;
+use ardet_synth::sim_detector::SimDetectorParams;
+
+use crate::ablation::{AblationSetup, DetectorChoice, run_rows, score_rows};
+
+/// The seed of the default data set (the reporting seed; the simulated detector is calibrated
+/// on other seeds).
+pub const DEFAULT_SEED: u64 = 2020;
+
+/// Options of `ardet ablation`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    #[command(flatten)]
+    pub data: DataArgs,
+    /// Output folder: results.json, the plots, and every row's COCO results.
+    #[arg(long, default_value = "out/ablation")]
+    pub out: PathBuf,
+}
+
+/// Where the sessions and the detector come from (shared with `ardet sweep`).
+#[derive(Debug, Clone, clap::Args)]
+pub struct DataArgs {
+    /// Number of synthetic rooms (one session each), generated in memory.
+    #[arg(long, default_value_t = 12)]
+    pub sessions: usize,
+    /// Seed of the synthetic data set.
+    #[arg(long, default_value_t = DEFAULT_SEED)]
+    pub seed: u64,
+    /// Recorded sessions instead: a session folder (with session.json) or a folder of them.
+    #[arg(long, value_name = "DIR")]
+    pub from: Option<PathBuf>,
+    /// A scale database (TOML, DESIGN §5.2) replacing the shipped one.
+    #[arg(long, value_name = "FILE")]
+    pub scale_db: Option<PathBuf>,
+    /// `sim` (the simulated SSD, default) or `onnx:MODEL.onnx` (a real model on the renders).
+    #[arg(long, default_value = "sim", value_parser = parse_detector)]
+    pub detector: DetectorArg,
+    /// Parameters of the simulated detector (TOML; default: the shipped calibration).
+    #[arg(long, value_name = "FILE")]
+    pub sim_params: Option<PathBuf>,
+}
+
+/// `--detector` as parsed.
+#[derive(Debug, Clone)]
+pub enum DetectorArg {
+    /// The simulated detector.
+    Sim,
+    /// An ONNX model path.
+    Onnx(PathBuf),
+}
+
+fn parse_detector(s: &str) -> Result<DetectorArg, String> {
+    match s.split_once(':') {
+        None if s == "sim" => Ok(DetectorArg::Sim),
+        Some(("onnx", path)) if !path.is_empty() => Ok(DetectorArg::Onnx(PathBuf::from(path))),
+        _ => Err(format!("expected `sim` or `onnx:MODEL.onnx`, got {s:?}")),
+    }
+}
+
+impl DataArgs {
+    /// The detector and scale database these options name.
+    pub fn setup(&self) -> Result<AblationSetup> {
+        let scale_db = match &self.scale_db {
+            Some(path) => ScaleDb::from_toml_file(path)?,
+            None => ScaleDb::shipped(),
+        };
+        let detector = match &self.detector {
+            DetectorArg::Sim => DetectorChoice::Sim(Box::new(match &self.sim_params {
+                Some(path) => SimDetectorParams::load(path)?,
+                None => SimDetectorParams::default(),
+            })),
+            DetectorArg::Onnx(path) => {
+                if self.sim_params.is_some() {
+                    bail!("--sim-params only applies to --detector sim");
+                }
+                DetectorChoice::Onnx(path.clone())
+            }
+        };
+        Ok(AblationSetup { detector, scale_db, rows: Modules::ablation_rows().to_vec() })
+    }
+
+    /// The synthetic configuration these options imply (images only for a real model).
+    pub fn synth_config(&self) -> SynthConfig {
+        let mut config = SynthConfig::default();
+        config.render.images = matches!(self.detector, DetectorArg::Onnx(_));
+        config
+    }
+
+    /// Loads or generates the sessions.
+    pub fn sessions(&self, config: &SynthConfig) -> Result<Vec<Session>> {
+        match &self.from {
+            Some(dir) => load_sessions(dir, config.render.images),
+            None => {
+                if self.sessions == 0 {
+                    bail!("--sessions must be at least 1");
+                }
+                Ok(generate_dataset(self.sessions, self.seed, config)?)
+            }
+        }
+    }
+}
+
+/// A session folder, or a folder whose sub-folders (sorted by name) are sessions.
+pub fn load_sessions(dir: &Path, images: bool) -> Result<Vec<Session>> {
+    if dir.join("session.json").exists() {
+        return Ok(vec![Session::read(dir, images).with_context(|| format!("reading session {}", dir.display()))?]);
+    }
+    let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("reading {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.join("session.json").exists())
+        .collect();
+    dirs.sort();
+    if dirs.is_empty() {
+        bail!("{}: no session.json in it or in any sub-folder", dir.display());
+    }
+    dirs.iter().map(|d| Session::read(d, images).with_context(|| format!("reading session {}", d.display()))).collect()
+}
+
+/// Runs the ablation and prints the tables.
+pub fn run(args: &Args) -> Result<()> {
+    let started = Instant::now();
+    let setup = args.data.setup()?;
+    let config = args.data.synth_config();
+    eprintln!(
+        "ardet ablation: {} ({} rows)",
+        match &args.data.from {
+            Some(dir) => format!("sessions from {}", dir.display()),
+            None => format!("{} synthetic rooms, seed {}", args.data.sessions, args.data.seed),
+        },
+        setup.rows.len()
+    );
+    let sessions = args.data.sessions(&config)?;
+    let n_frames: usize = sessions.iter().map(|s| s.frames.len()).sum();
+    let generated = started.elapsed();
+    let rows = run_rows(&setup, &sessions, true)?;
+    let results_dir = args.out.join("results");
+    let report_rows = score_rows(&sessions, &rows, Some(&results_dir))?;
+    // The histograms show ALL, where both factors are live.
+    let report = Report::new(report_rows)?.with_histogram_row("ALL");
+    let files = report.write(&args.out)?;
+    println!("{}", report.tables());
+    eprintln!(
+        "{} sessions, {n_frames} frames; data {:.1} s, total {:.1} s",
+        sessions.len(),
+        generated.as_secs_f64(),
+        started.elapsed().as_secs_f64()
+    );
+    eprintln!(
+        "wrote {}, {}, {}, {}, {} and COCO results per row in {}",
+        files.results_json.display(),
+        files.ap_plot.display(),
+        files.pr_plot.display(),
+        files.p_scale_hist.display(),
+        files.p_map_hist.display(),
+        results_dir.display()
+    );
+    Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn detector_argument_parses_sim_and_onnx() {
+        assert!(matches!(parse_detector("sim"), Ok(DetectorArg::Sim)));
+        assert!(matches!(parse_detector("onnx:m.onnx"), Ok(DetectorArg::Onnx(p)) if p == Path::new("m.onnx")));
+        assert!(parse_detector("onnx:").is_err());
+        assert!(parse_detector("yolo").is_err());
+    }
+}
