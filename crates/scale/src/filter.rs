@@ -1,0 +1,324 @@
+//! The paper's scale filter (paper §3.2, DESIGN §5.2): points in the box, median `loc`,
+//! distance `d`, metric size `(D_w, D_h)` (Eq. 1) and `p_scale` (Eq. 2).
+
+use std::fmt;
+
+use ardet_core::nalgebra::Point3;
+use ardet_core::{
+    BBox, Detection, Error, Geometry, Intrinsics, ScaleAssessment, ScaleContext, ScaleFilter,
+    ScaleRange, StageKind, UprightView,
+};
+
+use crate::db::ScaleDb;
+use crate::error::ScaleError;
+use crate::grid::ProjectedPoints;
+
+/// Eq. 2: `p_scale = 1` if `min_w ≤ D_w ≤ max_w` and `min_h ≤ D_h ≤ max_h` (bounds inclusive),
+/// else `penalty` (the paper's 0.5). A NaN size is never in range.
+///
+/// ```
+/// use ardet_core::ScaleRange;
+/// use ardet_scale::p_scale;
+/// let chair = ScaleRange::new([0.25, 1.3], [0.35, 1.5])?;
+/// assert_eq!(p_scale(&chair, [0.5, 0.9], 0.5), 1.0);
+/// assert_eq!(p_scale(&chair, [0.5, 5.0], 0.5), 0.5); // a 5 m tall chair
+/// # Ok::<(), ardet_core::Error>(())
+/// ```
+#[inline]
+pub fn p_scale(range: &ScaleRange, size_m: [f64; 2], penalty: f64) -> f64 {
+    if range.contains(size_m) { 1.0 } else { penalty }
+}
+
+/// Eq. 1: `D_w = w / f'x · d`, `D_h = h / f'y · d`, with `(w, h)` the box size in the pixels of
+/// the camera `intrinsics` describes (the virtual upright camera's `K'` when orientation
+/// correction is on) and `d` the distance to the object in metres. Returns `[D_w, D_h]`.
+///
+/// ```
+/// use ardet_core::{BBox, Intrinsics};
+/// use ardet_scale::metric_size;
+/// let k = Intrinsics::new(500.0, 400.0, 320.0, 240.0, 640, 480)?;
+/// // A 100x80 px box seen 2 m away: 100/500·2 = 0.4 m wide, 80/400·2 = 0.4 m tall.
+/// let size = metric_size(&BBox::new(10.0, 20.0, 110.0, 100.0)?, &k, 2.0);
+/// assert_eq!(size, [0.4, 0.4]);
+/// # Ok::<(), ardet_core::Error>(())
+/// ```
+#[inline]
+pub fn metric_size(bbox: &BBox, intrinsics: &Intrinsics, distance_m: f64) -> [f64; 2] {
+    [
+        bbox.width() / intrinsics.fx * distance_m,
+        bbox.height() / intrinsics.fy * distance_m,
+    ]
+}
+
+/// The median of `values`, reordering them: the middle value for an odd count, the mean of the
+/// two middle values for an even count, `None` when empty. O(n) (a selection, not a sort).
+/// NaNs are ordered by `f64::total_cmp` (the filter never passes any).
+///
+/// ```
+/// use ardet_scale::median_in_place;
+/// assert_eq!(median_in_place(&mut [3.0, 1.0, 2.0]), Some(2.0));
+/// assert_eq!(median_in_place(&mut [4.0, 1.0, 3.0, 2.0]), Some(2.5));
+/// assert_eq!(median_in_place(&mut []), None);
+/// ```
+pub fn median_in_place(values: &mut [f64]) -> Option<f64> {
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    let k = n / 2;
+    let (below, &mut upper, _) = values.select_nth_unstable_by(k, f64::total_cmp);
+    if n % 2 == 1 {
+        return Some(upper);
+    }
+    // Every element before `k` is ≤ the k-th: the lower middle value is their maximum.
+    // (`below` holds k ≥ 1 elements here, so the fallback is never taken.)
+    let lower = below
+        .iter()
+        .copied()
+        .max_by(f64::total_cmp)
+        .unwrap_or(upper);
+    Some(0.5 * (lower + upper))
+}
+
+/// The component-wise median of `points` (DESIGN §5.2's `loc`), `None` when empty.
+///
+/// Allocates one scratch buffer; [`PaperScaleFilter`] uses [`median_in_place`] on buffers it
+/// keeps instead.
+///
+/// ```
+/// use ardet_scale::median_point;
+/// use nalgebra::Point3;
+/// let points = [Point3::new(0.0, 5.0, 1.0), Point3::new(1.0, 3.0, 9.0), Point3::new(9.0, 4.0, 2.0)];
+/// assert_eq!(median_point(&points), Some(Point3::new(1.0, 4.0, 2.0)));
+/// ```
+pub fn median_point(points: &[Point3<f64>]) -> Option<Point3<f64>> {
+    let mut scratch = Vec::with_capacity(points.len());
+    let mut axis = |i: usize| {
+        scratch.clear();
+        scratch.extend(points.iter().map(|p| p[i]));
+        median_in_place(&mut scratch)
+    };
+    Some(Point3::new(axis(0)?, axis(1)?, axis(2)?))
+}
+
+/// Configuration of [`PaperScaleFilter`] (DESIGN §5.2's defaults).
+#[derive(Debug, Clone, Copy, PartialEq)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
+pub struct ScaleFilterConfig {
+    /// A box with fewer points inside has no geometry and gets `no_geometry_p_scale`
+    /// (default 3; 0 acts as 1, since the median of no points is undefined).
+    pub min_points: usize,
+    /// `p_scale` of a detection without geometry (DESIGN §5.2: 1.0, configurable); in `[0, 1]`.
+    pub no_geometry_p_scale: f64,
+    /// `p_scale` of an implausible size (Eq. 2's 0.5); in `[0, 1]`.
+    pub penalty: f64,
+    /// Points with depth `z ≤ z_min_m` in the virtual camera are ignored (default 0.05 m);
+    /// finite and `≥ 0`.
+    pub z_min_m: f64,
+    /// `false` measures geometry (for the map) but always gives `p_scale = 1`: the ablation
+    /// rows with the map but without the scale filter.
+    pub apply_penalty: bool,
+}
+
+impl Default for ScaleFilterConfig {
+    fn default() -> Self {
+        ScaleFilterConfig {
+            min_points: 3,
+            no_geometry_p_scale: 1.0,
+            penalty: 0.5,
+            z_min_m: 0.05,
+            apply_penalty: true,
+        }
+    }
+}
+
+impl ScaleFilterConfig {
+    /// Checks `penalty ∈ [0, 1]` and `z_min_m` finite and `≥ 0`.
+    pub fn validate(&self) -> Result<(), ScaleError> {
+        if !(0.0..=1.0).contains(&self.penalty) {
+            return Err(ScaleError::InvalidConfig {
+                field: "penalty",
+                expected: "in [0, 1]",
+                value: self.penalty,
+            });
+        }
+        if !(0.0..=1.0).contains(&self.no_geometry_p_scale) {
+            return Err(ScaleError::InvalidConfig {
+                field: "no_geometry_p_scale",
+                expected: "in [0, 1]",
+                value: self.no_geometry_p_scale,
+            });
+        }
+        if !(self.z_min_m.is_finite() && self.z_min_m >= 0.0) {
+            return Err(ScaleError::InvalidConfig {
+                field: "z_min_m",
+                expected: "finite and >= 0",
+                value: self.z_min_m,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// The paper's scale filter (paper §3.2, DESIGN §5.2), an [`ardet_core::ScaleFilter`].
+///
+/// Per frame it projects every world point once into the camera the boxes live in
+/// (`ctx.upright`: `world_from_camera` and `K'`), ignoring points at depth `z ≤ z_min_m` and
+/// points with NaN or infinite coordinates. Per detection it selects the projections `(u, v)`
+/// inside the box, borders included; with fewer than `min_points` it reports no geometry and
+/// `p_scale = 1`.
+/// Otherwise:
+///
+/// - `loc` = component-wise median of the selected 3D points (even count: mean of the two
+///   middle values);
+/// - `d = ‖loc − c‖`, `c` the camera centre;
+/// - `(D_w, D_h)` by Eq. 1 ([`metric_size`]) from the box size in the virtual frame's pixels;
+/// - `p_scale` by Eq. 2 ([`p_scale`]) against the database range of the detection's label.
+///
+/// Choices where DESIGN is silent:
+///
+/// - **Median frame.** A component-wise median depends on the axes it is taken along, and the
+///   AR world's axes are arbitrary (ARCore's yaw and origin are wherever tracking started). The
+///   median is therefore taken along the axes of the virtual upright camera (x horizontal, y
+///   down the image, z the optical axis) and mapped to the world: `loc = world_from_camera ·
+///   median(points in camera)`. The result moves rigidly with the scene: moving the world
+///   points and the camera by one rigid transform moves `loc` by it and leaves `d`, `D_w`,
+///   `D_h` and `p_scale` unchanged. `d` is computed as `‖median in camera‖`, which equals
+///   `‖loc − c‖`.
+/// - The box is not clipped to the canvas and points are not required to project inside the
+///   canvas: only "inside the box" selects.
+/// - The database is consulted only when the penalty applies (`apply_penalty`); then every
+///   detection's label must be in it, checked before any work so that an error leaves `out`
+///   untouched. A missing label is [`ScaleError::NotInDatabase`] wrapped as
+///   `ardet_core::Error::Stage { stage: ScaleFilter, .. }`.
+///
+/// Cost: one projection of every point per frame, bucketed by a counting sort into a 16 x 16
+/// grid of image cells; per box, a branch-free scan of the points in the cells it overlaps
+/// (not of the whole frame) and three O(n) selections for the median. Every buffer is kept in
+/// the filter, so nothing is allocated per frame once the largest frame has been seen.
+#[derive(Clone)]
+pub struct PaperScaleFilter {
+    db: ScaleDb,
+    config: ScaleFilterConfig,
+    /// This frame's points, projected once and bucketed by image cell.
+    points: ProjectedPoints,
+    /// Per-box selection: camera-frame coordinates of the points inside the box.
+    selected: [Vec<f64>; 3],
+}
+
+impl fmt::Debug for PaperScaleFilter {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.debug_struct("PaperScaleFilter")
+            .field("db", &self.db.origin())
+            .field("config", &self.config)
+            .field("points_this_frame", &self.points.len())
+            .finish()
+    }
+}
+
+impl Default for PaperScaleFilter {
+    /// The shipped database with the default configuration.
+    fn default() -> Self {
+        PaperScaleFilter {
+            db: ScaleDb::shipped(),
+            config: ScaleFilterConfig::default(),
+            points: ProjectedPoints::default(),
+            selected: Default::default(),
+        }
+    }
+}
+
+impl PaperScaleFilter {
+    /// A filter judging sizes against `db`; fails on an invalid `config`.
+    pub fn new(db: ScaleDb, config: ScaleFilterConfig) -> Result<Self, ScaleError> {
+        config.validate()?;
+        Ok(PaperScaleFilter {
+            db,
+            config,
+            ..Self::default()
+        })
+    }
+
+    /// The database in use.
+    pub fn db(&self) -> &ScaleDb {
+        &self.db
+    }
+
+    /// The configuration in use.
+    pub fn config(&self) -> &ScaleFilterConfig {
+        &self.config
+    }
+
+    /// Geometry of one box from the current frame's projections (`None` under `min_points`).
+    fn measure(&mut self, bbox: &BBox, upright: &UprightView) -> Option<Geometry> {
+        let count = self.points.select_in_box(bbox, &mut self.selected);
+        let [sx, sy, sz] = &mut self.selected;
+        if count < self.config.min_points.max(1) {
+            return None;
+        }
+        let median_in_camera = Point3::new(
+            median_in_place(&mut sx[..count])?,
+            median_in_place(&mut sy[..count])?,
+            median_in_place(&mut sz[..count])?,
+        );
+        let distance_m = median_in_camera.coords.norm();
+        Some(Geometry {
+            loc: upright.world_from_camera * median_in_camera,
+            distance_m,
+            size_m: metric_size(bbox, &upright.intrinsics, distance_m),
+            n_points: count,
+        })
+    }
+}
+
+impl ScaleFilter for PaperScaleFilter {
+    fn assess(
+        &mut self,
+        ctx: &ScaleContext<'_, '_>,
+        detections: &[Detection],
+        out: &mut Vec<ScaleAssessment>,
+    ) -> ardet_core::Result<()> {
+        if detections.is_empty() {
+            return Ok(());
+        }
+        if self.config.apply_penalty {
+            for d in detections {
+                self.db
+                    .range(d.label)
+                    .map_err(|e| Error::stage(StageKind::ScaleFilter, e))?;
+            }
+        }
+        self.points
+            .project(ctx.frame.points_in_world, ctx.upright, self.config.z_min_m);
+        let n = self.points.len();
+        for axis in &mut self.selected {
+            if axis.len() < n {
+                axis.resize(n, 0.0);
+            }
+        }
+        out.reserve(detections.len());
+        for d in detections {
+            let geometry = self.measure(&d.bbox, ctx.upright);
+            let p = match (&geometry, self.config.apply_penalty) {
+                (Some(g), true) => {
+                    let range = self
+                        .db
+                        .range(d.label)
+                        .map_err(|e| Error::stage(StageKind::ScaleFilter, e))?;
+                    p_scale(range, g.size_m, self.config.penalty)
+                }
+                (None, true) => self.config.no_geometry_p_scale,
+                (_, false) => 1.0,
+            };
+            out.push(ScaleAssessment {
+                p_scale: p,
+                geometry,
+            });
+        }
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests;
