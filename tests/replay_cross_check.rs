@@ -10,12 +10,12 @@
 //! messages (so any target dir works). The interpreter is `$ARDET_PYTHON`, else
 //! `<workspace>/.venv/bin/python`, else `python3`; when none starts the test fails.
 
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::Command;
 
+use ardet_tests::{WORKSPACE, ardet_binary, python};
 use serde_json::Value;
 
-const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
 const STREAMS: u64 = 24;
 const TOLERANCE: f64 = 1e-9;
 
@@ -183,46 +183,6 @@ fn stream(seed: u64) -> String {
 }
 
 /// Builds `ardet` and returns the executable's path.
-fn ardet_binary() -> PathBuf {
-    let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
-    let output = Command::new(cargo)
-        .current_dir(WORKSPACE)
-        .args([
-            "build",
-            "--quiet",
-            "-p",
-            "ardet-cli",
-            "--bin",
-            "ardet",
-            "--message-format=json",
-        ])
-        .output()
-        .expect("cargo build starts");
-    assert!(
-        output.status.success(),
-        "cargo build failed:\n{}",
-        String::from_utf8_lossy(&output.stderr)
-    );
-    String::from_utf8_lossy(&output.stdout)
-        .lines()
-        .filter_map(|l| serde_json::from_str::<Value>(l).ok())
-        .filter(|m| m["reason"] == "compiler-artifact" && m["target"]["name"] == "ardet")
-        .find_map(|m| m["executable"].as_str().map(PathBuf::from))
-        .expect("cargo reports the ardet executable")
-}
-
-fn python() -> PathBuf {
-    if let Some(p) = std::env::var_os("ARDET_PYTHON") {
-        return p.into();
-    }
-    let venv = Path::new(WORKSPACE).join(".venv/bin/python");
-    if venv.exists() {
-        venv
-    } else {
-        "python3".into()
-    }
-}
-
 fn run(program: &Path, args: &[&Path]) -> Vec<Value> {
     let output = Command::new(program)
         .args(args)
