@@ -4,8 +4,7 @@
 use ardet_core::{BBox, Category};
 
 /// One visible object instance in one view (original or upright) of one frame.
-#[derive(Debug, Clone, Copy, PartialEq)]
-#[derive(serde::Serialize, serde::Deserialize)]
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct GtInstance {
     /// Stable id of the object within its session (the same physical object in every frame).
     pub object_id: u32,

@@ -38,6 +38,10 @@ pub struct AblationSetup {
     pub scale_db: ScaleDb,
     /// The configurations to run, in report order.
     pub rows: Vec<Modules>,
+    /// Final scores `p` below this are dropped before scoring (0 keeps everything, which is
+    /// what COCO AP expects; the paper's app kept only boxes that survived its modules, which
+    /// is why its AR changes between rows while ours, at 0, cannot).
+    pub min_score: f64,
 }
 
 /// The detections of one configuration over all sessions.
@@ -263,7 +267,7 @@ pub fn run_rows(setup: &AblationSetup, sessions: &[Session], progress: bool) -> 
     for (&(r, s), session_outputs) in jobs.iter().zip(outputs) {
         let row = &mut rows[r];
         for (frame, output) in sessions[s].frames.iter().zip(session_outputs) {
-            for d in output.detections {
+            for d in output.detections.into_iter().filter(|d| d.p >= setup.min_score) {
                 row.detections.push(CocoDetection {
                     image_id: image_id(s, frame.index),
                     category_id: i64::from(d.label.coco_id()),

@@ -1,5 +1,6 @@
 //! `ardet`: run, check and benchmark AR-aware object detection from the command line.
 
+mod ablation;
 mod commands;
 
 use clap::{Parser, Subcommand};
@@ -28,12 +29,63 @@ enum Command {
     /// Detectors that emit contiguous class indices 0..79 are mapped to COCO ids with this
     /// table; every option and file that takes a category accepts either the id or the name.
     Categories(commands::categories::Args),
+    /// COCO bbox evaluation, number for number as pycocotools' COCOeval.
+    ///
+    /// Prints the 12 lines of `COCOeval.summarize()`, or with `--json` the 12 numbers
+    /// `{"AP":…,"AP50":…,…,"ARl":…}` at full precision.
+    Eval(commands::eval::Args),
+    /// Replay a JSON-lines stream of detections through the scale test and the semantic map.
+    ///
+    /// Input: one frame per line, `{"camera_center":[x,y,z], "detections":[{"label":"chair"
+    /// or 62, "p":0.8, "loc":[x,y,z] or null, "size":[D_w,D_h] or null}]}`. Output: one line
+    /// per detection, `{"frame":i,"det":j,"label":…,"p_l":…,"p_scale":…,"p_map":…,"p":…}`,
+    /// numbers at full precision, so the map can be checked against a reference.
+    Replay(commands::replay::Args),
+    /// Synthetic AR sessions: rooms of OBJ furniture settled by physics, handheld trajectories,
+    /// VIO poses and points, renders and COCO ground truth (original and upright views).
+    ///
+    /// `ardet synth --rooms N --seed S --out DIR [--images]` writes DIR/room_NN session
+    /// folders; `ardet synth overlay` draws their GT boxes; `ardet synth furniture` writes the
+    /// shipped furniture meshes.
+    Synth(commands::synth::Args),
+    /// Run an ONNX detector (YOLOv8/YOLO11, YOLOX, TF-OD-API SSD; COCO-80) on photos.
+    ///
+    /// `ardet detect --model M.onnx IMAGE... [--gravity gx,gy,gz] [--out DIR] [--threads N]`
+    /// prints each photo's detections (boxes in the photo's pixels) and with `--out` writes
+    /// `<stem>_detections.png` overlays. With `--gravity` (camera frame) the orientation
+    /// stage rotates the photo upright first and the boxes are mapped back into the original.
+    /// Needs the ONNX Runtime 1.31 library: `pip install onnxruntime==1.31.1`, found through
+    /// ORT_DYLIB_PATH or where pip installs it.
+    Detect(commands::detect::Args),
+    /// The paper's ablation: Tables 1 and 2 for SSD, OC+SSD, SF+OC+SSD, OSM+OC+SSD, ALL (and
+    /// SF+SSD, OSM+SSD), with the paper's published rows beside ours.
+    ///
+    /// Default: 12 synthetic rooms generated in memory from a fixed seed, the simulated SSD.
+    /// Each row is scored in its own frame (upright ground truth for rows with OC, original
+    /// otherwise), as the paper does. Writes results.json, the plots (AP per configuration,
+    /// precision-recall at IoU .5, p_scale/p_map histograms for true vs false positives) and
+    /// each row's COCO results under --out.
+    Ablation(commands::ablation::Args),
+    /// Rerun the ablation while one sensor parameter varies, and plot AP against it.
+    ///
+    /// `ardet sweep --param depth-noise --values 0,0.01,0.02,0.05` regenerates the synthetic
+    /// sessions for each value (depth noise, points per frame, pose drift, gravity noise) or
+    /// changes the simulated detector (roll sensitivity), then prints AP per configuration and
+    /// writes sweep.json and sweep_<param>.png: how the quality of the VIO output affects the
+    /// method, the paper's open question.
+    Sweep(commands::sweep::Args),
 }
 
 fn main() -> anyhow::Result<()> {
     let cli = Cli::parse();
     match cli.command {
         Command::Categories(args) => commands::categories::run(&args),
+        Command::Eval(args) => commands::eval::run(&args),
+        Command::Synth(args) => commands::synth::run(&args),
+        Command::Replay(args) => commands::replay::run(&args),
+        Command::Detect(args) => commands::detect::run(&args),
+        Command::Ablation(args) => commands::ablation::run(&args),
+        Command::Sweep(args) => commands::sweep::run(&args),
     }
 }
 

@@ -15,7 +15,7 @@ use crate::ablation::{AblationSetup, DetectorChoice, run_rows, score_rows};
 
 /// The seed of the default data set (the reporting seed; the simulated detector is calibrated
 /// on other seeds).
-pub const DEFAULT_SEED: u64 = 2020;
+pub const DEFAULT_SEED: u64 = 0;
 
 /// Options of `ardet ablation`.
 #[derive(Debug, clap::Args)]
@@ -48,6 +48,11 @@ pub struct DataArgs {
     /// Parameters of the simulated detector (TOML; default: the shipped calibration).
     #[arg(long, value_name = "FILE")]
     pub sim_params: Option<PathBuf>,
+    /// Drop detections whose final score p is below this before scoring (default 0: keep all,
+    /// as COCO AP expects). With a threshold, recall can change between rows, as in the
+    /// paper's Table 2, where the app kept only boxes that survived its modules.
+    #[arg(long, default_value_t = 0.0, value_name = "P")]
+    pub min_score: f64,
 }
 
 /// `--detector` as parsed.
@@ -86,7 +91,10 @@ impl DataArgs {
                 DetectorChoice::Onnx(path.clone())
             }
         };
-        Ok(AblationSetup { detector, scale_db, rows: Modules::ablation_rows().to_vec() })
+        if !(0.0..=1.0).contains(&self.min_score) {
+            bail!("--min-score must lie in [0, 1], got {}", self.min_score);
+        }
+        Ok(AblationSetup { detector, scale_db, rows: Modules::ablation_rows().to_vec(), min_score: self.min_score })
     }
 
     /// The synthetic configuration these options imply (images only for a real model).

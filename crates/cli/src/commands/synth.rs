@@ -1,0 +1,257 @@
+//! `ardet synth`: generate synthetic AR sessions; `ardet synth overlay`: draw GT boxes on
+//! renders; `ardet synth furniture`: write the shipped furniture meshes.
+
+use std::path::PathBuf;
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use ardet_synth::generate::{FurnitureSource, SynthConfig, generate_session_with, room_seed};
+use ardet_synth::session::{Session, write_png_small};
+use indicatif::{ProgressBar, ProgressStyle};
+use rayon::prelude::*;
+
+/// Arguments of `ardet synth`.
+#[derive(Debug, clap::Args)]
+#[command(args_conflicts_with_subcommands = true)]
+pub struct Args {
+    #[command(subcommand)]
+    command: Option<SynthCommand>,
+    #[command(flatten)]
+    generate: GenerateArgs,
+}
+
+#[derive(Debug, clap::Subcommand)]
+enum SynthCommand {
+    /// Draw the ground-truth boxes and labels of a session on its renders.
+    ///
+    /// The upright view is the original render warped by each frame's true upright affine
+    /// (ardet-orient's virtual camera), with the boxes of `gt_upright.json`.
+    Overlay(OverlayArgs),
+    /// Write the shipped furniture meshes (OBJ) and their manifest (TOML).
+    Furniture(FurnitureArgs),
+}
+
+/// Generation options.
+#[derive(Debug, clap::Args)]
+struct GenerateArgs {
+    /// Number of rooms (one session each, written to DIR/room_NN).
+    #[arg(long, default_value_t = 12)]
+    rooms: usize,
+    /// Data-set seed; room i uses a seed derived from it.
+    #[arg(long, default_value_t = 0)]
+    seed: u64,
+    /// Output folder.
+    #[arg(long)]
+    out: Option<PathBuf>,
+    /// Render RGB images (PNG) too.
+    #[arg(long)]
+    images: bool,
+    /// Frames per session: `N` or `MIN-MAX` (default 60-120).
+    #[arg(long)]
+    frames: Option<String>,
+    /// Image width in pixels.
+    #[arg(long, default_value_t = 640)]
+    width: u32,
+    /// Image height in pixels.
+    #[arg(long, default_value_t = 480)]
+    height: u32,
+    /// Furniture folder of OBJ files (default: the shipped fixtures/furniture).
+    #[arg(long)]
+    furniture: Option<PathBuf>,
+    /// A real phone trajectory (ARKit/ARCore text file) that drives speed and jitter.
+    #[arg(long)]
+    motion: Option<PathBuf>,
+    /// Worker threads (default: all cores).
+    #[arg(long)]
+    threads: Option<usize>,
+}
+
+#[derive(Debug, clap::Args)]
+struct OverlayArgs {
+    /// Session folder (with images/ and gt_*.json).
+    #[arg(long)]
+    session: PathBuf,
+    /// Which ground truth to draw.
+    #[arg(long, value_enum, default_value_t = View::Original)]
+    view: View,
+    /// Output folder for the overlay PNGs.
+    #[arg(long)]
+    out: PathBuf,
+    /// Only these frames (default: all).
+    #[arg(long, value_delimiter = ',')]
+    frames: Vec<u64>,
+}
+
+#[derive(Debug, Clone, Copy, clap::ValueEnum)]
+enum View {
+    Original,
+    Upright,
+}
+
+#[derive(Debug, clap::Args)]
+struct FurnitureArgs {
+    /// Output folder.
+    #[arg(long, default_value = "fixtures/furniture")]
+    out: PathBuf,
+}
+
+/// Runs `ardet synth ...`.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    match &args.command {
+        Some(SynthCommand::Overlay(o)) => overlay(o),
+        Some(SynthCommand::Furniture(f)) => {
+            for p in ardet_synth::furniture::write_fixtures(&f.out)? {
+                println!("{}", p.display());
+            }
+            Ok(())
+        }
+        None => generate(&args.generate),
+    }
+}
+
+fn parse_frames(s: &str) -> anyhow::Result<[usize; 2]> {
+    let parse = |t: &str| {
+        t.trim()
+            .parse::<usize>()
+            .with_context(|| format!("--frames {s:?}: expected N or MIN-MAX"))
+    };
+    Ok(match s.split_once('-') {
+        Some((a, b)) => [parse(a)?, parse(b)?],
+        None => {
+            let n = parse(s)?;
+            [n, n]
+        }
+    })
+}
+
+fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
+    let Some(out) = &a.out else {
+        bail!("--out DIR is required")
+    };
+    let mut config = SynthConfig::default();
+    if let Some(f) = &a.frames {
+        config.trajectory.frames = parse_frames(f)?;
+    }
+    config.trajectory.motion_file = a.motion.clone();
+    config.render.width = a.width;
+    config.render.height = a.height;
+    config.render.images = a.images;
+    if let Some(dir) = &a.furniture {
+        config.furniture = FurnitureSource::Dir(dir.clone());
+    }
+    let library = config.furniture.load()?;
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(a.threads.unwrap_or(0))
+        .build()?;
+    let bar = ProgressBar::new(a.rooms as u64);
+    bar.set_style(
+        ProgressStyle::with_template(
+            "{spinner} rooms {pos}/{len} [{bar:30}] {elapsed_precise} eta {eta}",
+        )?
+        .progress_chars("=> "),
+    );
+    let start = Instant::now();
+    let results: Vec<anyhow::Result<(usize, usize)>> = pool.install(|| {
+        (0..a.rooms)
+            .into_par_iter()
+            .map(|i| {
+                let session = generate_session_with(room_seed(a.seed, i), &config, &library)
+                    .with_context(|| format!("room {i}"))?;
+                let dir = out.join(format!("room_{i:02}"));
+                session
+                    .write(&dir)
+                    .with_context(|| format!("writing {}", dir.display()))?;
+                bar.inc(1);
+                let n_gt = session
+                    .gt_original
+                    .as_ref()
+                    .map_or(0, |g| g.iter().map(|f| f.instances.len()).sum());
+                Ok((session.frames.len(), n_gt))
+            })
+            .collect()
+    });
+    bar.finish_and_clear();
+    let (mut frames, mut instances) = (0, 0);
+    for r in results {
+        let (f, n) = r?;
+        frames += f;
+        instances += n;
+    }
+    println!(
+        "{} rooms, {frames} frames, {instances} GT instances (original view) in {:.1} s -> {}",
+        a.rooms,
+        start.elapsed().as_secs_f64(),
+        out.display()
+    );
+    Ok(())
+}
+
+fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
+    let session = Session::read(&a.session, true)?;
+    let gt = match a.view {
+        View::Original => session.gt_original.as_ref(),
+        View::Upright => session.gt_upright.as_ref(),
+    }
+    .with_context(|| {
+        format!(
+            "{}: no ground truth for the {:?} view",
+            a.session.display(),
+            a.view
+        )
+    })?;
+    std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
+    let mut written = 0;
+    for frame in &session.frames {
+        if !a.frames.is_empty() && !a.frames.contains(&frame.index) {
+            continue;
+        }
+        let Some(img) = &frame.image else {
+            bail!(
+                "{}: frame {} has no image (generate with --images)",
+                a.session.display(),
+                frame.index
+            )
+        };
+        let Some(fgt) = gt.iter().find(|g| g.frame_index == frame.index) else {
+            continue;
+        };
+        let mut canvas = match a.view {
+            View::Original => img.clone(),
+            View::Upright => {
+                let roll = match &frame.truth {
+                    Some(t) => t.roll_rad,
+                    None => {
+                        let g = frame.gravity.in_camera(&frame.world_from_camera)?;
+                        ardet_orient::roll_from_gravity(&g, ardet_orient::DEFAULT_MIN_TILT_DEG)
+                            .unwrap_or(0.0)
+                    }
+                };
+                let pose = frame
+                    .truth
+                    .as_ref()
+                    .map_or(frame.world_from_camera, |t| t.world_from_camera);
+                let up = ardet_orient::upright_view(
+                    &session.intrinsics,
+                    &pose,
+                    roll,
+                    ardet_orient::Canvas::Expand,
+                )?;
+                ardet_synth::overlay::warp(
+                    img,
+                    &up.original_from_upright,
+                    up.intrinsics.width,
+                    up.intrinsics.height,
+                )
+            }
+        };
+        ardet_synth::overlay::draw_instances(&mut canvas, &fgt.instances);
+        let name = match a.view {
+            View::Original => format!("{:06}_original.png", frame.index),
+            View::Upright => format!("{:06}_upright.png", frame.index),
+        };
+        write_png_small(&a.out.join(name), &canvas)?;
+        written += 1;
+    }
+    println!("{written} overlays -> {}", a.out.display());
+    Ok(())
+}
