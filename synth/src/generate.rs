@@ -158,6 +158,7 @@ pub fn generate_session_with(
     let mut gt_upright = Vec::with_capacity(poses.len());
     let mut frames = Vec::with_capacity(poses.len());
     let mut previous_roll = 0.0;
+    let mut previous_view_roll = 0.0;
     let mut previous_t = 0.0;
     let mut rgb = Vec::new();
     for (i, pose) in poses.iter().enumerate() {
@@ -174,6 +175,12 @@ pub fn generate_session_with(
             .unwrap_or(previous_roll);
         previous_roll = roll;
         let g_noisy = noisy_gravity(&mut rng, &config.vio, &g_true);
+        // The upright view is the one the orientation stage derives from the recorded (noisy)
+        // gravity, hold rule included: the frame the pipeline's detector sees.
+        let view_roll =
+            ardet_orient::roll_from_gravity(&g_noisy, ardet_orient::DEFAULT_MIN_TILT_DEG)
+                .unwrap_or(previous_view_roll);
+        previous_view_roll = view_roll;
         let centre = Point3::from(true_pose.translation.vector);
 
         // Original view: ids (+ shading when images are on), GT, RGB.
@@ -205,8 +212,9 @@ pub fn generate_session_with(
             None
         };
 
-        // True upright view (ardet-orient's virtual camera): ids and GT only.
-        let up = upright_view(&k, &true_pose, roll, Canvas::Expand)?;
+        // Upright view (ardet-orient's virtual camera of the true camera at the pipeline's
+        // roll): ids and GT only.
+        let up = upright_view(&k, &true_pose, view_roll, Canvas::Expand)?;
         renderer.render_within(
             &scene,
             &up.intrinsics,
@@ -253,6 +261,7 @@ pub fn generate_session_with(
                 world_from_camera: true_pose,
                 vio_from_true,
                 roll_rad: roll,
+                upright_roll_rad: view_roll,
                 gravity_in_camera: g_true,
                 hold: pose.hold,
                 upright_intrinsics: up.intrinsics,

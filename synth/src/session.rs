@@ -67,7 +67,13 @@ pub struct FrameTruth {
     pub gravity_in_camera: Vector3<f64>,
     /// How the phone is held.
     pub hold: HoldMode,
-    /// `K'` and canvas size of the true upright view (the frame of `gt_upright`).
+    /// Roll θ of the upright view `gt_upright` is labelled in: what the orientation stage
+    /// (`ardet_orient::GravityOrientation`, default threshold) computes from the recorded noisy
+    /// gravity, with its hold rule — the frame the pipeline's detector sees, as the paper
+    /// labelled its rotation-corrected images. `roll_rad − upright_roll_rad` is the residual roll
+    /// of the content in that view.
+    pub upright_roll_rad: f64,
+    /// `K'` and canvas size of the upright view (the frame of `gt_upright`).
     pub upright_intrinsics: Intrinsics,
 }
 
@@ -215,11 +221,13 @@ impl SessionFrame {
         });
         if let Some(t) = &self.truth {
             check_finite_all("truth.roll_rad", &[t.roll_rad])?;
+            check_finite_all("truth.upright_roll_rad", &[t.upright_roll_rad])?;
             check_finite_all("truth.gravity_in_camera", t.gravity_in_camera.as_slice())?;
             v["truth"] = json!({
                 "world_from_camera": pose_json("truth.world_from_camera", &t.world_from_camera)?,
                 "vio_from_true": pose_json("truth.vio_from_true", &t.vio_from_true)?,
                 "roll_rad": t.roll_rad,
+                "upright_roll_rad": t.upright_roll_rad,
                 "gravity_in_camera": [t.gravity_in_camera.x, t.gravity_in_camera.y, t.gravity_in_camera.z],
                 "hold": hold_name(t.hold),
                 "upright_intrinsics": intrinsics_json(&t.upright_intrinsics),
@@ -670,6 +678,10 @@ impl Ctx<'_> {
                     "truth.vio_from_true",
                 )?,
                 roll_rad: self.f64(self.get(t, "truth", "roll_rad")?, "truth.roll_rad")?,
+                upright_roll_rad: self.f64(
+                    self.get(t, "truth", "upright_roll_rad")?,
+                    "truth.upright_roll_rad",
+                )?,
                 gravity_in_camera: Vector3::from(self.vec_n::<3>(
                     self.get(t, "truth", "gravity_in_camera")?,
                     "truth.gravity_in_camera",

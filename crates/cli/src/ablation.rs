@@ -63,12 +63,21 @@ pub fn image_id(session: usize, frame: u64) -> i64 {
 /// The ground truth of one view of all sessions as one COCO data set (image ids from
 /// [`image_id`]).
 pub fn coco_ground_truth(sessions: &[Session], frame: Frame) -> Result<CocoInstances> {
-    let mut gt = CocoInstances { images: Vec::new(), annotations: Vec::new(), categories: CocoCategory::coco80() };
+    let mut gt = CocoInstances {
+        images: Vec::new(),
+        annotations: Vec::new(),
+        categories: CocoCategory::coco80(),
+    };
     let mut next_id = 1;
     for (s, session) in sessions.iter().enumerate() {
         for f in view_gt(session, frame, s)? {
             let id = image_id(s, f.frame_index);
-            gt.images.push(CocoImage { id, width: Some(f.width), height: Some(f.height), file_name: None });
+            gt.images.push(CocoImage {
+                id,
+                width: Some(f.width),
+                height: Some(f.height),
+                file_name: None,
+            });
             for inst in &f.instances {
                 gt.annotations.push(CocoAnnotation {
                     id: next_id,
@@ -90,22 +99,36 @@ fn view_gt(session: &Session, frame: Frame, index: usize) -> Result<&[FrameGt]> 
         Frame::Original => session.gt_original.as_deref(),
         Frame::Upright => session.gt_upright.as_deref(),
     };
-    let gt = gt.with_context(|| format!("session {index} has no {} ground truth", frame.as_str()))?;
+    let gt =
+        gt.with_context(|| format!("session {index} has no {} ground truth", frame.as_str()))?;
     if gt.len() != session.frames.len() {
-        bail!("session {index}: {} ground truth has {} frames, the session {}", frame.as_str(), gt.len(), session.frames.len());
+        bail!(
+            "session {index}: {} ground truth has {} frames, the session {}",
+            frame.as_str(),
+            gt.len(),
+            session.frames.len()
+        );
     }
     Ok(gt)
 }
 
 /// The frame a configuration is scored in.
 pub fn scored_frame(modules: &Modules) -> Frame {
-    if modules.orientation { Frame::Upright } else { Frame::Original }
+    if modules.orientation {
+        Frame::Upright
+    } else {
+        Frame::Original
+    }
 }
 
 /// Wraps an angle to (−π, π].
 fn wrap_angle(a: f64) -> f64 {
     let w = a.rem_euclid(std::f64::consts::TAU);
-    if w > std::f64::consts::PI { w - std::f64::consts::TAU } else { w }
+    if w > std::f64::consts::PI {
+        w - std::f64::consts::TAU
+    } else {
+        w
+    }
 }
 
 /// The simulated detector bound to one session: it perceives the ground truth of the view the
@@ -120,11 +143,22 @@ struct SessionSimDetector<'s> {
 }
 
 impl Detector for SessionSimDetector<'_> {
-    fn detect(&mut self, ctx: &DetectContext<'_, '_>, out: &mut Vec<Detection>) -> ardet_core::Result<()> {
+    fn detect(
+        &mut self,
+        ctx: &DetectContext<'_, '_>,
+        out: &mut Vec<Detection>,
+    ) -> ardet_core::Result<()> {
         let index = ctx.frame.index as usize;
         let fail = |what: String| ardet_core::Error::stage(ardet_core::StageKind::Detector, what);
-        let gt = self.gt.get(index).ok_or_else(|| fail(format!("no ground truth for frame {index}")))?;
-        let frame = self.session.frames.get(index).ok_or_else(|| fail(format!("no frame {index}")))?;
+        let gt = self
+            .gt
+            .get(index)
+            .ok_or_else(|| fail(format!("no ground truth for frame {index}")))?;
+        let frame = self
+            .session
+            .frames
+            .get(index)
+            .ok_or_else(|| fail(format!("no frame {index}")))?;
         let true_roll = frame.truth.as_ref().map(|t| t.roll_rad);
         let image_roll_rad = match (self.upright, true_roll) {
             (true, Some(roll)) => wrap_angle(roll - ctx.upright.roll_rad),
@@ -153,16 +187,43 @@ impl Detector for SessionSimDetector<'_> {
 /// The detector's output on every frame of one session, seen through the orientation stage
 /// (`upright`) or not. Every configuration with the same orientation flag replays these, so
 /// the detector runs twice per session instead of once per row.
-fn detect_session(setup: &AblationSetup, session: &Session, index: usize, upright: bool) -> Result<Vec<Vec<Detection>>> {
-    let orientation = Switch { stage: GravityOrientation::new(OrientConfig::default()), enabled: upright };
-    let frame_kind = if upright { Frame::Upright } else { Frame::Original };
+fn detect_session(
+    setup: &AblationSetup,
+    session: &Session,
+    index: usize,
+    upright: bool,
+) -> Result<Vec<Vec<Detection>>> {
+    let orientation = Switch {
+        stage: GravityOrientation::new(OrientConfig::default()),
+        enabled: upright,
+    };
+    let frame_kind = if upright {
+        Frame::Upright
+    } else {
+        Frame::Original
+    };
     let mut per_frame = Vec::with_capacity(session.frames.len());
     let mut output = FrameOutput::default();
-    let mut run = |pipeline: &mut dyn FnMut(&ardet_core::ArFrame<'_>, &mut FrameOutput) -> ardet_core::Result<()>| -> Result<()> {
+    let mut run = |pipeline: &mut dyn FnMut(
+        &ardet_core::ArFrame<'_>,
+        &mut FrameOutput,
+    ) -> ardet_core::Result<()>|
+     -> Result<()> {
         for f in &session.frames {
             let frame = f.ar_frame(&session.intrinsics)?;
-            pipeline(&frame, &mut output).with_context(|| format!("session {index}, frame {}", f.index))?;
-            per_frame.push(output.detections.iter().map(|d| Detection { bbox: d.bbox, label: d.label, p_l: d.p_l }).collect());
+            pipeline(&frame, &mut output)
+                .with_context(|| format!("session {index}, frame {}", f.index))?;
+            per_frame.push(
+                output
+                    .detections
+                    .iter()
+                    .map(|d| Detection {
+                        bbox: d.bbox,
+                        label: d.label,
+                        p_l: d.p_l,
+                    })
+                    .collect(),
+            );
         }
         Ok(())
     };
@@ -175,18 +236,25 @@ fn detect_session(setup: &AblationSetup, session: &Session, index: usize, uprigh
                 upright,
                 seed: session.seed.unwrap_or(index as u64),
             };
-            let mut pipeline = Pipeline::new().with_orientation(orientation).with_detector(detector);
+            let mut pipeline = Pipeline::new()
+                .with_orientation(orientation)
+                .with_detector(detector);
             run(&mut |frame, out| pipeline.run_into(frame, out))?;
         }
         DetectorChoice::Onnx(model) => {
             if let Some(f) = session.frames.iter().find(|f| f.image.is_none()) {
-                bail!("session {index}, frame {}: the ONNX detector needs images (generate with images or record them)", f.index);
+                bail!(
+                    "session {index}, frame {}: the ONNX detector needs images (generate with images or record them)",
+                    f.index
+                );
             }
             let detector = ardet_detect::OnnxDetector::builder()
                 .with_intra_threads(1)?
                 .commit_from_file(model)
                 .with_context(|| format!("loading {}", model.display()))?;
-            let mut pipeline = Pipeline::new().with_orientation(orientation).with_detector(detector);
+            let mut pipeline = Pipeline::new()
+                .with_orientation(orientation)
+                .with_detector(detector);
             run(&mut |frame, out| pipeline.run_into(frame, out))?;
         }
     }
@@ -197,9 +265,16 @@ fn detect_session(setup: &AblationSetup, session: &Session, index: usize, uprigh
 struct Replayed<'a>(&'a [Vec<Detection>]);
 
 impl Detector for Replayed<'_> {
-    fn detect(&mut self, ctx: &DetectContext<'_, '_>, out: &mut Vec<Detection>) -> ardet_core::Result<()> {
+    fn detect(
+        &mut self,
+        ctx: &DetectContext<'_, '_>,
+        out: &mut Vec<Detection>,
+    ) -> ardet_core::Result<()> {
         let cached = self.0.get(ctx.frame.index as usize).ok_or_else(|| {
-            ardet_core::Error::stage(ardet_core::StageKind::Detector, format!("no cached detections for frame {}", ctx.frame.index))
+            ardet_core::Error::stage(
+                ardet_core::StageKind::Detector,
+                format!("no cached detections for frame {}", ctx.frame.index),
+            )
         })?;
         out.extend_from_slice(cached);
         Ok(())
@@ -214,26 +289,43 @@ fn run_session(
     index: usize,
     detections: &[Vec<Detection>],
 ) -> Result<Vec<FrameOutput>> {
-    let config = PaperConfig { modules, scale_db: setup.scale_db.clone(), ..PaperConfig::default() };
+    let config = PaperConfig {
+        modules,
+        scale_db: setup.scale_db.clone(),
+        ..PaperConfig::default()
+    };
     let mut pipeline = paper_pipeline(Replayed(detections), config)?;
     session
         .frames
         .iter()
         .map(|f| {
             let frame = f.ar_frame(&session.intrinsics)?;
-            pipeline.run(&frame).with_context(|| format!("{}: session {index}, frame {}", modules.row_name(), f.index))
+            pipeline.run(&frame).with_context(|| {
+                format!("{}: session {index}, frame {}", modules.row_name(), f.index)
+            })
         })
         .collect()
 }
 
 /// Runs every configuration of `setup` over `sessions` (in parallel), with a progress bar.
-pub fn run_rows(setup: &AblationSetup, sessions: &[Session], progress: bool) -> Result<Vec<RowResult>> {
-    let jobs: Vec<(usize, usize)> =
-        (0..setup.rows.len()).flat_map(|r| (0..sessions.len()).map(move |s| (r, s))).collect();
+pub fn run_rows(
+    setup: &AblationSetup,
+    sessions: &[Session],
+    progress: bool,
+) -> Result<Vec<RowResult>> {
+    let jobs: Vec<(usize, usize)> = (0..setup.rows.len())
+        .flat_map(|r| (0..sessions.len()).map(move |s| (r, s)))
+        .collect();
     // Pass 1: the detector, once per session and view.
-    let views: Vec<(usize, bool)> = (0..sessions.len()).flat_map(|s| [(s, false), (s, true)]).collect();
+    let views: Vec<(usize, bool)> = (0..sessions.len())
+        .flat_map(|s| [(s, false), (s, true)])
+        .collect();
     let total = (views.len() + jobs.len()) as u64;
-    let bar = if progress { ProgressBar::new(total) } else { ProgressBar::hidden() };
+    let bar = if progress {
+        ProgressBar::new(total)
+    } else {
+        ProgressBar::hidden()
+    };
     bar.set_style(
         ProgressStyle::with_template("{msg:>10} [{bar:40}] {pos}/{len} session runs ({elapsed})")
             .unwrap_or_else(|_| ProgressStyle::default_bar())
@@ -244,7 +336,11 @@ pub fn run_rows(setup: &AblationSetup, sessions: &[Session], progress: bool) -> 
     let cached: Vec<Vec<Vec<Detection>>> = views
         .par_iter()
         .map(|&(s, upright)| {
-            let out = if needed(upright) { detect_session(setup, &sessions[s], s, upright) } else { Ok(Vec::new()) };
+            let out = if needed(upright) {
+                detect_session(setup, &sessions[s], s, upright)
+            } else {
+                Ok(Vec::new())
+            };
             bar.inc(1);
             out
         })
@@ -255,19 +351,36 @@ pub fn run_rows(setup: &AblationSetup, sessions: &[Session], progress: bool) -> 
         .par_iter()
         .map(|&(r, s)| {
             let modules = setup.rows[r];
-            let out = run_session(setup, modules, &sessions[s], s, &cached[2 * s + usize::from(modules.orientation)]);
+            let out = run_session(
+                setup,
+                modules,
+                &sessions[s],
+                s,
+                &cached[2 * s + usize::from(modules.orientation)],
+            );
             bar.inc(1);
             out
         })
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
 
-    let mut rows: Vec<RowResult> =
-        setup.rows.iter().map(|&modules| RowResult { modules, detections: Vec::new(), factors: Vec::new() }).collect();
+    let mut rows: Vec<RowResult> = setup
+        .rows
+        .iter()
+        .map(|&modules| RowResult {
+            modules,
+            detections: Vec::new(),
+            factors: Vec::new(),
+        })
+        .collect();
     for (&(r, s), session_outputs) in jobs.iter().zip(outputs) {
         let row = &mut rows[r];
         for (frame, output) in sessions[s].frames.iter().zip(session_outputs) {
-            for d in output.detections.into_iter().filter(|d| d.p >= setup.min_score) {
+            for d in output
+                .detections
+                .into_iter()
+                .filter(|d| d.p >= setup.min_score)
+            {
                 row.detections.push(CocoDetection {
                     image_id: image_id(s, frame.index),
                     category_id: i64::from(d.label.coco_id()),
@@ -288,16 +401,26 @@ pub fn true_positives(gt: &CocoInstances, detections: &[CocoDetection], iou: f64
     let mut by_key: BTreeMap<(i64, i64), Vec<usize>> = BTreeMap::new();
     for (i, a) in gt.annotations.iter().enumerate() {
         if !a.iscrowd {
-            by_key.entry((a.image_id, a.category_id)).or_default().push(i);
+            by_key
+                .entry((a.image_id, a.category_id))
+                .or_default()
+                .push(i);
         }
     }
     let mut order: Vec<usize> = (0..detections.len()).collect();
-    order.sort_by(|&a, &b| detections[b].score.total_cmp(&detections[a].score).then(a.cmp(&b)));
+    order.sort_by(|&a, &b| {
+        detections[b]
+            .score
+            .total_cmp(&detections[a].score)
+            .then(a.cmp(&b))
+    });
     let mut used = vec![false; gt.annotations.len()];
     let mut tp = vec![false; detections.len()];
     for i in order {
         let d = &detections[i];
-        let Some(candidates) = by_key.get(&(d.image_id, d.category_id)) else { continue };
+        let Some(candidates) = by_key.get(&(d.image_id, d.category_id)) else {
+            continue;
+        };
         let mut best = (iou, None);
         for &g in candidates {
             if used[g] {
@@ -326,7 +449,11 @@ fn xywh_iou(a: &[f64; 4], b: &[f64; 4]) -> f64 {
 
 /// Scores every row in its own frame and builds the report rows; writes each row's COCO
 /// results to `results_dir` when given.
-pub fn score_rows(sessions: &[Session], rows: &[RowResult], results_dir: Option<&Path>) -> Result<Vec<ReportRow>> {
+pub fn score_rows(
+    sessions: &[Session],
+    rows: &[RowResult],
+    results_dir: Option<&Path>,
+) -> Result<Vec<ReportRow>> {
     let gt_original = coco_ground_truth(sessions, Frame::Original)?;
     let gt_upright = coco_ground_truth(sessions, Frame::Upright)?;
     if let Some(dir) = results_dir {
@@ -337,18 +464,30 @@ pub fn score_rows(sessions: &[Session], rows: &[RowResult], results_dir: Option<
     rows.par_iter()
         .map(|row| {
             let frame = scored_frame(&row.modules);
-            let gt = if frame == Frame::Upright { &gt_upright } else { &gt_original };
+            let gt = if frame == Frame::Upright {
+                &gt_upright
+            } else {
+                &gt_original
+            };
             let name = row.modules.row_name();
-            let eval = evaluate(gt, &row.detections).with_context(|| format!("evaluating {name}"))?;
+            let eval =
+                evaluate(gt, &row.detections).with_context(|| format!("evaluating {name}"))?;
             let tp = true_positives(gt, &row.detections, 0.5);
             let samples = row
                 .factors
                 .iter()
                 .zip(tp)
-                .map(|(&(p_scale, p_map), is_true_positive)| FactorSample { p_scale, p_map, is_true_positive })
+                .map(|(&(p_scale, p_map), is_true_positive)| FactorSample {
+                    p_scale,
+                    p_map,
+                    is_true_positive,
+                })
                 .collect();
             if let Some(dir) = results_dir {
-                ardet_eval::save_results(dir.join(format!("{}.json", file_stem(&name))), &row.detections)?;
+                ardet_eval::save_results(
+                    dir.join(format!("{}.json", file_stem(&name))),
+                    &row.detections,
+                )?;
             }
             Ok(ReportRow::from_eval(name, frame, &eval).with_samples(samples))
         })
@@ -374,22 +513,43 @@ mod tests {
     }
 
     fn ann(id: i64, image_id: i64, bbox: [f64; 4]) -> CocoAnnotation {
-        CocoAnnotation { id, image_id, category_id: 62, bbox, area: bbox[2] * bbox[3], iscrowd: false }
+        CocoAnnotation {
+            id,
+            image_id,
+            category_id: 62,
+            bbox,
+            area: bbox[2] * bbox[3],
+            iscrowd: false,
+        }
     }
 
     fn det(image_id: i64, bbox: [f64; 4], score: f64) -> CocoDetection {
-        CocoDetection { image_id, category_id: 62, bbox, score }
+        CocoDetection {
+            image_id,
+            category_id: 62,
+            bbox,
+            score,
+        }
     }
 
     #[test]
     fn greedy_matching_gives_each_gt_to_the_best_scored_detection() {
         let gt = CocoInstances {
-            images: vec![CocoImage { id: 1, width: None, height: None, file_name: None }],
+            images: vec![CocoImage {
+                id: 1,
+                width: None,
+                height: None,
+                file_name: None,
+            }],
             annotations: vec![ann(1, 1, [0.0, 0.0, 10.0, 10.0])],
             categories: CocoCategory::coco80(),
         };
         // Two detections on the same GT: the higher score wins, the other is a duplicate.
-        let dets = [det(1, [0.0, 0.0, 10.0, 9.0], 0.4), det(1, [1.0, 0.0, 10.0, 10.0], 0.9), det(1, [50.0, 50.0, 5.0, 5.0], 0.95)];
+        let dets = [
+            det(1, [0.0, 0.0, 10.0, 9.0], 0.4),
+            det(1, [1.0, 0.0, 10.0, 10.0], 0.9),
+            det(1, [50.0, 50.0, 5.0, 5.0], 0.95),
+        ];
         assert_eq!(true_positives(&gt, &dets, 0.5), vec![false, true, false]);
     }
 

@@ -94,7 +94,12 @@ impl DataArgs {
         if !(0.0..=1.0).contains(&self.min_score) {
             bail!("--min-score must lie in [0, 1], got {}", self.min_score);
         }
-        Ok(AblationSetup { detector, scale_db, rows: Modules::ablation_rows().to_vec(), min_score: self.min_score })
+        Ok(AblationSetup {
+            detector,
+            scale_db,
+            rows: Modules::ablation_rows().to_vec(),
+            min_score: self.min_score,
+        })
     }
 
     /// The synthetic configuration these options imply (images only for a real model).
@@ -121,7 +126,10 @@ impl DataArgs {
 /// A session folder, or a folder whose sub-folders (sorted by name) are sessions.
 pub fn load_sessions(dir: &Path, images: bool) -> Result<Vec<Session>> {
     if dir.join("session.json").exists() {
-        return Ok(vec![Session::read(dir, images).with_context(|| format!("reading session {}", dir.display()))?]);
+        return Ok(vec![
+            Session::read(dir, images)
+                .with_context(|| format!("reading session {}", dir.display()))?,
+        ]);
     }
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("reading {}", dir.display()))?
@@ -130,9 +138,16 @@ pub fn load_sessions(dir: &Path, images: bool) -> Result<Vec<Session>> {
         .collect();
     dirs.sort();
     if dirs.is_empty() {
-        bail!("{}: no session.json in it or in any sub-folder", dir.display());
+        bail!(
+            "{}: no session.json in it or in any sub-folder",
+            dir.display()
+        );
     }
-    dirs.iter().map(|d| Session::read(d, images).with_context(|| format!("reading session {}", d.display()))).collect()
+    dirs.iter()
+        .map(|d| {
+            Session::read(d, images).with_context(|| format!("reading session {}", d.display()))
+        })
+        .collect()
 }
 
 /// Runs the ablation and prints the tables.
@@ -144,7 +159,10 @@ pub fn run(args: &Args) -> Result<()> {
         "ardet ablation: {} ({} rows)",
         match &args.data.from {
             Some(dir) => format!("sessions from {}", dir.display()),
-            None => format!("{} synthetic rooms, seed {}", args.data.sessions, args.data.seed),
+            None => format!(
+                "{} synthetic rooms, seed {}",
+                args.data.sessions, args.data.seed
+            ),
         },
         setup.rows.len()
     );
@@ -183,7 +201,9 @@ mod tests {
     #[test]
     fn detector_argument_parses_sim_and_onnx() {
         assert!(matches!(parse_detector("sim"), Ok(DetectorArg::Sim)));
-        assert!(matches!(parse_detector("onnx:m.onnx"), Ok(DetectorArg::Onnx(p)) if p == Path::new("m.onnx")));
+        assert!(
+            matches!(parse_detector("onnx:m.onnx"), Ok(DetectorArg::Onnx(p)) if p == Path::new("m.onnx"))
+        );
         assert!(parse_detector("onnx:").is_err());
         assert!(parse_detector("yolo").is_err());
     }

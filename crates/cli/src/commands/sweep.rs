@@ -52,7 +52,12 @@ impl Param {
     }
 
     /// Applies `value` to the synthetic configuration or the detector.
-    fn apply(self, value: f64, config: &mut SynthConfig, detector: &mut DetectorChoice) -> Result<()> {
+    fn apply(
+        self,
+        value: f64,
+        config: &mut SynthConfig,
+        detector: &mut DetectorChoice,
+    ) -> Result<()> {
         if !value.is_finite() || value < 0.0 {
             bail!("--values: {value} is not a finite value ≥ 0");
         }
@@ -106,26 +111,42 @@ pub struct Args {
 /// Runs the sweep, prints AP per configuration and value, writes the JSON and the plot.
 pub fn run(args: &Args) -> Result<()> {
     if args.data.from.is_some() && args.param != Param::RollSensitivity {
-        bail!("--from: recorded sessions cannot be regenerated with another {}", args.param.name());
+        bail!(
+            "--from: recorded sessions cannot be regenerated with another {}",
+            args.param.name()
+        );
     }
     let base = args.data.setup()?;
-    let mut by_row: Vec<Series> =
-        base.rows.iter().map(|m| Series { name: m.row_name(), points: Vec::with_capacity(args.values.len()) }).collect();
+    let mut by_row: Vec<Series> = base
+        .rows
+        .iter()
+        .map(|m| Series {
+            name: m.row_name(),
+            points: Vec::with_capacity(args.values.len()),
+        })
+        .collect();
     let mut records = Vec::new();
     for (i, &value) in args.values.iter().enumerate() {
         let mut setup = base.clone();
         let mut config = args.data.synth_config();
         args.param.apply(value, &mut config, &mut setup.detector)?;
-        eprintln!("[{}/{}] {} = {value}", i + 1, args.values.len(), args.param.name());
+        eprintln!(
+            "[{}/{}] {} = {value}",
+            i + 1,
+            args.values.len(),
+            args.param.name()
+        );
         let sessions = args.data.sessions(&config)?;
         let rows = run_rows(&setup, &sessions, true)?;
         let scored = score_rows(&sessions, &rows, None)?;
         for (series, row) in by_row.iter_mut().zip(&scored) {
             series.points.push((value, 100.0 * row.summary.ap.max(0.0)));
-            records.push(json!({"value": value, "row": row.name, "summary": row.summary.to_array()}));
+            records
+                .push(json!({"value": value, "row": row.name, "summary": row.summary.to_array()}));
         }
     }
-    std::fs::create_dir_all(&args.out).with_context(|| format!("creating {}", args.out.display()))?;
+    std::fs::create_dir_all(&args.out)
+        .with_context(|| format!("creating {}", args.out.display()))?;
     let json_path = args.out.join("sweep.json");
     let doc = json!({
         "param": args.param.name(),
@@ -133,16 +154,27 @@ pub fn run(args: &Args) -> Result<()> {
         "summary_keys": ardet_eval::CocoSummary::KEYS,
         "results": records,
     });
-    std::fs::write(&json_path, doc.to_string() + "\n").with_context(|| format!("writing {}", json_path.display()))?;
+    std::fs::write(&json_path, doc.to_string() + "\n")
+        .with_context(|| format!("writing {}", json_path.display()))?;
     let plot_path = args.out.join(format!("sweep_{}.png", args.param.name()));
-    write_line_plot(&plot_path, &format!("AP vs {}", args.param.name()), args.param.label(), "AP (%)", &by_row)?;
+    write_line_plot(
+        &plot_path,
+        &format!("AP vs {}", args.param.name()),
+        args.param.label(),
+        "AP (%)",
+        &by_row,
+    )?;
     print!("{}", table(args.param, &args.values, &by_row));
     eprintln!("wrote {} and {}", json_path.display(), plot_path.display());
     Ok(())
 }
 
 fn table(param: Param, values: &[f64], by_row: &[Series]) -> String {
-    let mut s = format!("AP (%) per configuration vs {}\n{:<12}", param.name(), "row");
+    let mut s = format!(
+        "AP (%) per configuration vs {}\n{:<12}",
+        param.name(),
+        "row"
+    );
     for v in values {
         let _ = write!(s, " {:>9}", format!("{v}"));
     }
@@ -166,7 +198,15 @@ mod tests {
         let mut p = SimDetectorParams::default();
         scale_roll_effects(&mut p, 0.0);
         assert_eq!(p.roll.recall_factor, 1.0);
-        assert_eq!((p.roll.confusion_prob, p.roll.fp_gain, p.roll.jitter_gain, p.roll.logit_penalty), (0.0, 0.0, 0.0, 0.0));
+        assert_eq!(
+            (
+                p.roll.confusion_prob,
+                p.roll.fp_gain,
+                p.roll.jitter_gain,
+                p.roll.logit_penalty
+            ),
+            (0.0, 0.0, 0.0, 0.0)
+        );
         let mut q = SimDetectorParams::default();
         scale_roll_effects(&mut q, 1.0);
         assert_eq!(q, SimDetectorParams::default());
@@ -181,6 +221,10 @@ mod tests {
         Param::PointsPerFrame.apply(200.0, &mut c, &mut d).unwrap();
         assert_eq!(c.vio.points_per_frame, [200, 200]);
         let mut onnx = DetectorChoice::Onnx("m.onnx".into());
-        assert!(Param::RollSensitivity.apply(0.5, &mut c, &mut onnx).is_err());
+        assert!(
+            Param::RollSensitivity
+                .apply(0.5, &mut c, &mut onnx)
+                .is_err()
+        );
     }
 }

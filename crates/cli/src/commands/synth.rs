@@ -219,7 +219,7 @@ fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
             View::Original => img.clone(),
             View::Upright => {
                 let roll = match &frame.truth {
-                    Some(t) => t.roll_rad,
+                    Some(t) => t.upright_roll_rad,
                     None => {
                         let g = frame.gravity.in_camera(&frame.world_from_camera)?;
                         ardet_orient::roll_from_gravity(&g, ardet_orient::DEFAULT_MIN_TILT_DEG)
