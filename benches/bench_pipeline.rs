@@ -11,8 +11,8 @@ use std::hint::black_box;
 use ardet::orient::{LetterboxRounding, Placement, TensorSpec, Warper, upright_view};
 use ardet::paper::{PaperConfig, paper_pipeline};
 use ardet_core::{
-    ArFrame, BBox, Category, DetectContext, Detection, Detector, FrameOutput, Geometry, Gravity, ImageView, Intrinsics,
-    MapContext, MapObservation,
+    ArFrame, BBox, Category, DetectContext, Detection, Detector, FrameOutput, Geometry, Gravity,
+    ImageView, Intrinsics, MapContext, MapObservation,
 };
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
@@ -29,10 +29,24 @@ struct PreprocessOnly {
 }
 
 impl Detector for PreprocessOnly {
-    fn detect(&mut self, ctx: &DetectContext<'_, '_>, out: &mut Vec<Detection>) -> ardet_core::Result<()> {
-        let image = ctx.frame.image.ok_or_else(|| ardet_core::Error::stage(ardet_core::StageKind::Detector, "no image"))?;
+    fn detect(
+        &mut self,
+        ctx: &DetectContext<'_, '_>,
+        out: &mut Vec<Detection>,
+    ) -> ardet_core::Result<()> {
+        let image = ctx
+            .frame
+            .image
+            .ok_or_else(|| ardet_core::Error::stage(ardet_core::StageKind::Detector, "no image"))?;
         self.warper
-            .warp_upright_into_tensor(&image, ctx.upright, &self.spec, Placement::TopLeft, LetterboxRounding::Floor, &mut self.tensor)
+            .warp_upright_into_tensor(
+                &image,
+                ctx.upright,
+                &self.spec,
+                Placement::TopLeft,
+                LetterboxRounding::Floor,
+                &mut self.tensor,
+            )
             .map_err(|e| ardet_core::Error::stage(ardet_core::StageKind::Detector, e))?;
         black_box(&self.tensor);
         out.extend_from_slice(&self.boxes);
@@ -63,16 +77,41 @@ fn bench_pipeline(c: &mut Criterion) {
 
     // 10 chair-sized clusters of 30 points each, 2–4 m away: 300 points.
     let mut rng = Rng(0x2545_f491_4f6c_dd1d);
-    let centres: Vec<Point3<f64>> =
-        (0..10).map(|i| Point3::new(-1.2 + 0.27 * i as f64, -0.2 + 0.04 * i as f64, 2.0 + 0.2 * i as f64)).collect();
+    let centres: Vec<Point3<f64>> = (0..10)
+        .map(|i| {
+            Point3::new(
+                -1.2 + 0.27 * i as f64,
+                -0.2 + 0.04 * i as f64,
+                2.0 + 0.2 * i as f64,
+            )
+        })
+        .collect();
     let points_in_world: Vec<Point3<f64>> = centres
         .iter()
-        .flat_map(|c| (0..30).map(|_| pose * (c + Vector3::new(0.5, 0.9, 0.5).component_mul(&Vector3::new(rng.unit() - 0.5, rng.unit() - 0.5, rng.unit() - 0.5)))).collect::<Vec<_>>())
+        .flat_map(|c| {
+            (0..30)
+                .map(|_| {
+                    pose * (c + Vector3::new(0.5, 0.9, 0.5).component_mul(&Vector3::new(
+                        rng.unit() - 0.5,
+                        rng.unit() - 0.5,
+                        rng.unit() - 0.5,
+                    )))
+                })
+                .collect::<Vec<_>>()
+        })
         .collect();
 
     // The detections: each cluster's box in the upright frame the pipeline will choose.
-    let g_cam = pose.rotation.inverse_transform_vector(&Vector3::new(0.0, 1.0, 0.0));
-    let upright = upright_view(&k, &pose, g_cam.x.atan2(g_cam.y), ardet::orient::Canvas::Expand).expect("upright view");
+    let g_cam = pose
+        .rotation
+        .inverse_transform_vector(&Vector3::new(0.0, 1.0, 0.0));
+    let upright = upright_view(
+        &k,
+        &pose,
+        g_cam.x.atan2(g_cam.y),
+        ardet::orient::Canvas::Expand,
+    )
+    .expect("upright view");
     let chair = Category::from_name("chair").expect("COCO has chairs");
     let boxes: Vec<Detection> = centres
         .iter()
@@ -84,46 +123,74 @@ fn bench_pipeline(c: &mut Criterion) {
                 .expect("in front");
             let half = 0.3 * upright.intrinsics.fx / c.z;
             Detection {
-                bbox: BBox::new(p.x - half, p.y - 1.6 * half, p.x + half, p.y + 1.6 * half).expect("finite box"),
+                bbox: BBox::new(p.x - half, p.y - 1.6 * half, p.x + half, p.y + 1.6 * half)
+                    .expect("finite box"),
                 label: chair,
                 p_l: 0.3 + 0.05 * i as f64,
             }
         })
         .collect();
 
-    let detector = PreprocessOnly { warper: Warper::new(), spec: TensorSpec::raw(300, 300), tensor: vec![0.0; 300 * 300 * 3], boxes };
+    let detector = PreprocessOnly {
+        warper: Warper::new(),
+        spec: TensorSpec::raw(300, 300),
+        tensor: vec![0.0; 300 * 300 * 3],
+        boxes,
+    };
     let mut pipeline = paper_pipeline(detector, PaperConfig::default()).expect("paper preset");
 
     // 2,000 superpoints elsewhere in the room (a 0.8 m lattice behind the camera), plus the
     // ones the benchmark frame itself creates on its first run.
     let mut p_map = Vec::new();
     for i in 0..2000 {
-        let loc = Point3::new((i % 20) as f64 * 0.8 - 8.0, ((i / 20) % 10) as f64 * 0.8 - 4.0, -2.0 - (i / 200) as f64 * 0.8);
+        let loc = Point3::new(
+            (i % 20) as f64 * 0.8 - 8.0,
+            ((i / 20) % 10) as f64 * 0.8 - 4.0,
+            -2.0 - (i / 200) as f64 * 0.8,
+        );
         let observation = MapObservation {
             label: chair,
             p_l: 0.6,
-            geometry: Some(Geometry { loc, distance_m: 2.0, size_m: [0.5, 0.9], n_points: 20 }),
+            geometry: Some(Geometry {
+                loc,
+                distance_m: 2.0,
+                size_m: [0.5, 0.9],
+                n_points: 20,
+            }),
         };
         pipeline
             .map
             .stage
-            .observe_frame(&MapContext::new(0, loc + Vector3::new(0.0, 0.0, 2.0)), &[observation], &mut p_map)
+            .observe_frame(
+                &MapContext::new(0, loc + Vector3::new(0.0, 0.0, 2.0)),
+                &[observation],
+                &mut p_map,
+            )
             .expect("valid observation");
     }
 
     let view = ImageView::rgb8(&image, 640, 480).expect("valid image");
-    let frame = ArFrame::new(k, pose, gravity).with_points(&points_in_world).with_image(view);
+    let frame = ArFrame::new(k, pose, gravity)
+        .with_points(&points_in_world)
+        .with_image(view);
     let mut output = FrameOutput::default();
-    pipeline.run_into(&frame, &mut output).expect("pipeline runs");
+    pipeline
+        .run_into(&frame, &mut output)
+        .expect("pipeline runs");
     assert_eq!(output.detections.len(), 10);
-    assert!(output.detections.iter().all(|d| d.geometry.is_some()), "every box holds points");
+    assert!(
+        output.detections.iter().all(|d| d.geometry.is_some()),
+        "every box holds points"
+    );
     assert!(pipeline.map.stage.len() >= 2000);
 
     let mut group = c.benchmark_group("pipeline");
     group.throughput(Throughput::Elements(1));
     group.bench_function("paper_workload_without_dnn", |b| {
         b.iter(|| {
-            pipeline.run_into(black_box(&frame), &mut output).expect("pipeline runs");
+            pipeline
+                .run_into(black_box(&frame), &mut output)
+                .expect("pipeline runs");
             black_box(&output);
         })
     });

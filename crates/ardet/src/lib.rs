@@ -41,8 +41,8 @@ pub mod paper;
 
 pub use ardet_core as core;
 pub use ardet_core::{
-    ArFrame, BBox, Category, Detection, Detector, FrameOutput, FusedDetection, Fuser, Gravity, Intrinsics,
-    Orientation, Pipeline, ScaleFilter, SemanticMap,
+    ArFrame, BBox, Category, Detection, Detector, FrameOutput, FusedDetection, Fuser, Gravity,
+    Intrinsics, Orientation, Pipeline, ScaleFilter, SemanticMap,
 };
 pub use ardet_fuse as fuse;
 pub use ardet_map as map;

@@ -7,8 +7,8 @@
 //! filter still measures geometry but never penalises (`apply_penalty = false`).
 
 use ardet_core::{
-    ArFrame, Detector, MapContext, MapObservation, Orientation, Pipeline, Result, ScaleContext, ScaleFilter,
-    SemanticMap, UprightView,
+    ArFrame, Detector, MapContext, MapObservation, Orientation, Pipeline, Result, ScaleContext,
+    ScaleFilter, SemanticMap, UprightView,
 };
 use ardet_core::{Detection, ScaleAssessment};
 use ardet_fuse::PaperFuser;
@@ -29,9 +29,17 @@ pub struct Modules {
 
 impl Modules {
     /// ALL = OSM+SF+OC+SSD.
-    pub const ALL: Modules = Modules { orientation: true, scale_filter: true, semantic_map: true };
+    pub const ALL: Modules = Modules {
+        orientation: true,
+        scale_filter: true,
+        semantic_map: true,
+    };
     /// SSD: the raw detector.
-    pub const NONE: Modules = Modules { orientation: false, scale_filter: false, semantic_map: false };
+    pub const NONE: Modules = Modules {
+        orientation: false,
+        scale_filter: false,
+        semantic_map: false,
+    };
 
     /// The paper's row name, e.g. `SF+OC+SSD`; `ALL` when every module runs.
     pub fn row_name(&self) -> String {
@@ -55,7 +63,11 @@ impl Modules {
     /// The rows of the paper's tables (SSD, OC+SSD, SF+OC+SSD, OSM+OC+SSD, ALL) followed by the
     /// two rows the paper does not report (SF+SSD, OSM+SSD).
     pub fn ablation_rows() -> [Modules; 7] {
-        let m = |orientation, scale_filter, semantic_map| Modules { orientation, scale_filter, semantic_map };
+        let m = |orientation, scale_filter, semantic_map| Modules {
+            orientation,
+            scale_filter,
+            semantic_map,
+        };
         [
             m(false, false, false),
             m(true, false, false),
@@ -133,12 +145,21 @@ pub struct Switch<T> {
 
 impl<T: Orientation> Orientation for Switch<T> {
     fn upright(&mut self, frame: &ArFrame<'_>) -> Result<UprightView> {
-        if self.enabled { self.stage.upright(frame) } else { Ok(UprightView::identity(frame)) }
+        if self.enabled {
+            self.stage.upright(frame)
+        } else {
+            Ok(UprightView::identity(frame))
+        }
     }
 }
 
 impl<T: SemanticMap> SemanticMap for Switch<T> {
-    fn observe(&mut self, ctx: &MapContext, observations: &[MapObservation], p_map: &mut Vec<f64>) -> Result<()> {
+    fn observe(
+        &mut self,
+        ctx: &MapContext,
+        observations: &[MapObservation],
+        p_map: &mut Vec<f64>,
+    ) -> Result<()> {
         if self.enabled {
             self.stage.observe(ctx, observations, p_map)
         } else {
@@ -149,7 +170,12 @@ impl<T: SemanticMap> SemanticMap for Switch<T> {
 }
 
 impl<T: ScaleFilter> ScaleFilter for Switch<T> {
-    fn assess(&mut self, ctx: &ScaleContext<'_, '_>, detections: &[Detection], out: &mut Vec<ScaleAssessment>) -> Result<()> {
+    fn assess(
+        &mut self,
+        ctx: &ScaleContext<'_, '_>,
+        detections: &[Detection],
+        out: &mut Vec<ScaleAssessment>,
+    ) -> Result<()> {
         if self.enabled {
             self.stage.assess(ctx, detections, out)
         } else {
@@ -160,22 +186,51 @@ impl<T: ScaleFilter> ScaleFilter for Switch<T> {
 }
 
 /// The paper's pipeline over any detector `D`.
-pub type PaperPipeline<D> =
-    Pipeline<Switch<GravityOrientation>, D, Switch<PaperScaleFilter>, Switch<OnlineSemanticMap>, PaperFuser>;
+pub type PaperPipeline<D> = Pipeline<
+    Switch<GravityOrientation>,
+    D,
+    Switch<PaperScaleFilter>,
+    Switch<OnlineSemanticMap>,
+    PaperFuser,
+>;
 
 /// Builds the paper's pipeline around `detector` (see [`PaperPipeline`]).
-pub fn paper_pipeline<D: Detector>(detector: D, config: PaperConfig) -> Result<PaperPipeline<D>, PaperError> {
+pub fn paper_pipeline<D: Detector>(
+    detector: D,
+    config: PaperConfig,
+) -> Result<PaperPipeline<D>, PaperError> {
     let modules = config.modules;
-    let orientation = Switch { stage: GravityOrientation::new(config.orientation), enabled: modules.orientation };
-    let scale_config = ScaleFilterConfig { apply_penalty: modules.scale_filter, ..config.scale_filter };
-    let map_config = MapConfig { scales: config.scale_db.table().clone(), ..config.map };
+    let orientation = Switch {
+        stage: GravityOrientation::new(config.orientation),
+        enabled: modules.orientation,
+    };
+    let scale_config = ScaleFilterConfig {
+        apply_penalty: modules.scale_filter,
+        ..config.scale_filter
+    };
+    let map_config = MapConfig {
+        scales: config.scale_db.table().clone(),
+        ..config.map
+    };
     let scale_filter = PaperScaleFilter::new(config.scale_db, scale_config)
         .map_err(|source| PaperError::ScaleFilter { source })?;
     // Geometry is measured whenever the filter or the map needs it.
-    let scale_filter = Switch { stage: scale_filter, enabled: modules.scale_filter || modules.semantic_map };
+    let scale_filter = Switch {
+        stage: scale_filter,
+        enabled: modules.scale_filter || modules.semantic_map,
+    };
     let map = OnlineSemanticMap::new(map_config).map_err(|source| PaperError::Map { source })?;
-    let map = Switch { stage: map, enabled: modules.semantic_map };
-    Ok(Pipeline::from_stages(orientation, detector, scale_filter, map, PaperFuser))
+    let map = Switch {
+        stage: map,
+        enabled: modules.semantic_map,
+    };
+    Ok(Pipeline::from_stages(
+        orientation,
+        detector,
+        scale_filter,
+        map,
+        PaperFuser,
+    ))
 }
 
 #[cfg(test)]
@@ -186,25 +241,58 @@ mod tests {
 
     #[test]
     fn row_names_follow_the_paper() {
-        let names: Vec<String> = Modules::ablation_rows().iter().map(Modules::row_name).collect();
-        assert_eq!(names, ["SSD", "OC+SSD", "SF+OC+SSD", "OSM+OC+SSD", "ALL", "SF+SSD", "OSM+SSD"]);
+        let names: Vec<String> = Modules::ablation_rows()
+            .iter()
+            .map(Modules::row_name)
+            .collect();
+        assert_eq!(
+            names,
+            [
+                "SSD",
+                "OC+SSD",
+                "SF+OC+SSD",
+                "OSM+OC+SSD",
+                "ALL",
+                "SF+SSD",
+                "OSM+SSD"
+            ]
+        );
     }
 
     /// A "book" the size of a wardrobe: 1.2 m x 1.6 m at 2.5 m.
     struct GiantBook;
     impl Detector for GiantBook {
         fn detect(&mut self, _: &DetectContext<'_, '_>, out: &mut Vec<Detection>) -> Result<()> {
-            out.push(Detection { bbox: BBox::new(200.0, 80.0, 440.0, 400.0)?, label: Category::from_name("book")?, p_l: 0.8 });
+            out.push(Detection {
+                bbox: BBox::new(200.0, 80.0, 440.0, 400.0)?,
+                label: Category::from_name("book")?,
+                p_l: 0.8,
+            });
             Ok(())
         }
     }
 
     fn run(modules: Modules) -> ardet_core::FusedDetection {
-        let points: Vec<Point3<f64>> =
-            (0..49).map(|i| Point3::new(-0.5 + 1.0 * (i % 7) as f64 / 6.0, -0.6 + 1.2 * (i / 7) as f64 / 6.0, 2.5)).collect();
+        let points: Vec<Point3<f64>> = (0..49)
+            .map(|i| {
+                Point3::new(
+                    -0.5 + 1.0 * (i % 7) as f64 / 6.0,
+                    -0.6 + 1.2 * (i / 7) as f64 / 6.0,
+                    2.5,
+                )
+            })
+            .collect();
         let k = Intrinsics::new(500.0, 500.0, 320.0, 240.0, 640, 480).unwrap();
-        let frame = ArFrame::new(k, Isometry3::identity(), Gravity::InCamera(Vector3::y())).with_points(&points);
-        let mut pipeline = paper_pipeline(GiantBook, PaperConfig { modules, ..PaperConfig::default() }).unwrap();
+        let frame = ArFrame::new(k, Isometry3::identity(), Gravity::InCamera(Vector3::y()))
+            .with_points(&points);
+        let mut pipeline = paper_pipeline(
+            GiantBook,
+            PaperConfig {
+                modules,
+                ..PaperConfig::default()
+            },
+        )
+        .unwrap();
         pipeline.run(&frame).unwrap().detections[0]
     }
 
@@ -212,18 +300,31 @@ mod tests {
     fn each_switch_contributes_one_when_off() {
         let raw = run(Modules::NONE);
         assert_eq!((raw.p_scale, raw.p_map, raw.p), (1.0, 1.0, 0.8));
-        assert!(raw.geometry.is_none(), "nothing needs geometry in the raw row");
+        assert!(
+            raw.geometry.is_none(),
+            "nothing needs geometry in the raw row"
+        );
 
-        let sf = run(Modules { scale_filter: true, ..Modules::NONE });
+        let sf = run(Modules {
+            scale_filter: true,
+            ..Modules::NONE
+        });
         assert_eq!(sf.p_scale, 0.5, "a 1.2 m x 1.6 m book is implausible");
         assert_eq!(sf.p_map, 1.0);
 
-        let osm = run(Modules { semantic_map: true, ..Modules::NONE });
+        let osm = run(Modules {
+            semantic_map: true,
+            ..Modules::NONE
+        });
         assert_eq!(osm.p_scale, 1.0, "SF off never penalises");
         assert!(osm.geometry.is_some(), "but the map still gets loc");
         // First sighting, empty map: v_diff = 180, s_diff = ∞ so w_v = w_s = 1 and
         // E_in = (1 + 1)/2 · 0.8; the new superpoint holds {book: E_in} (no reward: S_in was
         // empty), so E_l = 0.8, E_o = 0 and p_map = 1/(1 + e^(0 − 0.8)).
-        assert!((osm.p_map - 1.0 / (1.0 + (-0.8f64).exp())).abs() < 1e-12, "{}", osm.p_map);
+        assert!(
+            (osm.p_map - 1.0 / (1.0 + (-0.8f64).exp())).abs() < 1e-12,
+            "{}",
+            osm.p_map
+        );
     }
 }
