@@ -15,10 +15,22 @@ pub fn ardet_binary() -> PathBuf {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let output = Command::new(cargo)
         .current_dir(WORKSPACE)
-        .args(["build", "--quiet", "-p", "ardet-cli", "--bin", "ardet", "--message-format=json"])
+        .args([
+            "build",
+            "--quiet",
+            "-p",
+            "ardet-cli",
+            "--bin",
+            "ardet",
+            "--message-format=json",
+        ])
         .output()
         .expect("cargo build starts");
-    assert!(output.status.success(), "cargo build failed:\n{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "cargo build failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     String::from_utf8_lossy(&output.stdout)
         .lines()
         .filter_map(|l| serde_json::from_str::<Value>(l).ok())
@@ -34,5 +46,9 @@ pub fn python() -> PathBuf {
         return p.into();
     }
     let venv = Path::new(WORKSPACE).join(".venv/bin/python");
-    if venv.exists() { venv } else { "python3".into() }
+    if venv.exists() {
+        venv
+    } else {
+        "python3".into()
+    }
 }

@@ -15,8 +15,31 @@ use clap::{Parser, Subcommand};
 ///
 /// Conventions: metres, seconds; degrees only in options named `_deg`; OpenCV camera frame
 /// (x right, y down, z forward); COCO category ids and names.
+const EXAMPLES: &str = "\
+Examples:
+  ardet ablation                                 the paper's Tables 1 and 2 on 12 synthetic rooms
+  ardet ablation --detector onnx:yolox_nano_416.onnx --sessions 2
+                                                 the same with a real detector on the renders
+  ardet sweep --param depth-noise --values 0,0.01,0.02,0.05
+                                                 AP per configuration as the VIO gets noisier
+  ardet synth --rooms 2 --images --out data      write sessions (session.json, frames.jsonl, PNGs, COCO GT)
+  ardet synth overlay --session data/room_00 --view upright --out overlays
+  ardet detect --model yolox_nano_416.onnx photo.jpg --gravity 1,0,0 --out overlays
+                                                 a photo taken in landscape, corrected upright first
+  ardet eval --gt gt.json --dt detections.json --json
+  ardet replay stream.jsonl                      every factor of the scale test and the semantic map
+
+Run `ardet <command> --help` for each command's options.";
+
 #[derive(Debug, Parser)]
-#[command(name = "ardet", version, about, long_about, propagate_version = true)]
+#[command(
+    name = "ardet",
+    version,
+    about,
+    long_about,
+    propagate_version = true,
+    after_long_help = EXAMPLES
+)]
 struct Cli {
     #[command(subcommand)]
     command: Command,

@@ -36,6 +36,12 @@ pub struct DataArgs {
     /// Seed of the synthetic data set.
     #[arg(long, default_value_t = DEFAULT_SEED)]
     pub seed: u64,
+    /// Frames per synthetic session (default: 60–120, drawn per room).
+    #[arg(long, value_name = "N")]
+    pub frames: Option<usize>,
+    /// Image size of the synthetic sessions, `WIDTHxHEIGHT` (default 640x480).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    pub size: Option<(u32, u32)>,
     /// Recorded sessions instead: a session folder (with session.json) or a folder of them.
     #[arg(long, value_name = "DIR")]
     pub from: Option<PathBuf>,
@@ -62,6 +68,14 @@ pub enum DetectorArg {
     Sim,
     /// An ONNX model path.
     Onnx(PathBuf),
+}
+
+fn parse_size(s: &str) -> Result<(u32, u32), String> {
+    let parsed = s.split_once('x').and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
+    match parsed {
+        Some((w, h)) if w >= 16 && h >= 16 => Ok((w, h)),
+        _ => Err(format!("expected WIDTHxHEIGHT with both sides ≥ 16, e.g. 640x480, got {s:?}")),
+    }
 }
 
 fn parse_detector(s: &str) -> Result<DetectorArg, String> {
@@ -106,6 +120,13 @@ impl DataArgs {
     pub fn synth_config(&self) -> SynthConfig {
         let mut config = SynthConfig::default();
         config.render.images = matches!(self.detector, DetectorArg::Onnx(_));
+        if let Some(n) = self.frames {
+            config.trajectory.frames = [n, n];
+        }
+        if let Some((width, height)) = self.size {
+            config.render.width = width;
+            config.render.height = height;
+        }
         config
     }
 
@@ -206,5 +227,13 @@ mod tests {
         );
         assert!(parse_detector("onnx:").is_err());
         assert!(parse_detector("yolo").is_err());
+    }
+
+    #[test]
+    fn size_argument_parses_and_rejects_tiny_or_malformed() {
+        assert_eq!(parse_size("640x480"), Ok((640, 480)));
+        assert!(parse_size("8x8").is_err());
+        assert!(parse_size("640*480").is_err());
+        assert!(parse_size("x480").is_err());
     }
 }

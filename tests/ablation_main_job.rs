@@ -1,0 +1,67 @@
+//! The main job end to end: `ardet ablation` on small synthetic sessions prints both tables
+//! with every row, writes the results, the plots and the per-row COCO files, and writes the
+//! same bytes with 1 and 2 threads (DESIGN §6: deterministic whatever the thread count).
+
+use std::collections::BTreeMap;
+use std::path::Path;
+use std::process::Command;
+
+use ardet_tests::ardet_binary;
+
+fn run_ablation(out: &Path, threads: usize) -> String {
+    let output = Command::new(ardet_binary())
+        .args(["ablation", "--sessions", "2", "--frames", "6", "--size", "160x120", "--out"])
+        .arg(out)
+        .env("RAYON_NUM_THREADS", threads.to_string())
+        .output()
+        .expect("ardet starts");
+    assert!(output.status.success(), "ablation failed:\n{}", String::from_utf8_lossy(&output.stderr));
+    String::from_utf8(output.stdout).expect("UTF-8 tables")
+}
+
+fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
+    let mut out = BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).expect("readable dir") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                stack.push(path);
+            } else {
+                let name = path.strip_prefix(dir).expect("inside").to_string_lossy().into_owned();
+                out.insert(name, std::fs::read(&path).expect("readable file"));
+            }
+        }
+    }
+    out
+}
+
+#[test]
+fn ablation_prints_both_tables_and_writes_identical_bytes_with_one_and_two_threads() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let (one, two) = (dir.path().join("one"), dir.path().join("two"));
+    let tables = run_ablation(&one, 1);
+    assert_eq!(run_ablation(&two, 2), tables, "printed tables differ between thread counts");
+    assert!(tables.contains("Table 1") && tables.contains("Table 2"), "{tables}");
+    for row in ["SSD", "OC+SSD", "SF+OC+SSD", "OSM+OC+SSD", "ALL", "SF+SSD", "OSM+SSD"] {
+        assert!(tables.lines().any(|l| l.starts_with(&format!("{row} "))), "row {row} missing:\n{tables}");
+    }
+    let (a, b) = (files(&one), files(&two));
+    for name in [
+        "results.json",
+        "ap_per_configuration.png",
+        "pr_iou50.png",
+        "hist_p_scale.png",
+        "hist_p_map.png",
+        "results/gt_original.json",
+        "results/gt_upright.json",
+        "results/all.json",
+        "results/sf_oc_ssd.json",
+    ] {
+        assert!(a.contains_key(name), "{name} not written; got {:?}", a.keys().collect::<Vec<_>>());
+    }
+    assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
+    for (name, bytes) in &a {
+        assert!(bytes == &b[name], "{name} differs between 1 and 2 threads");
+    }
+}
