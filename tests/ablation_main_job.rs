@@ -10,12 +10,25 @@ use ardet_tests::ardet_binary;
 
 fn run_ablation(out: &Path, threads: usize) -> String {
     let output = Command::new(ardet_binary())
-        .args(["ablation", "--sessions", "2", "--frames", "6", "--size", "160x120", "--out"])
+        .args([
+            "ablation",
+            "--sessions",
+            "2",
+            "--frames",
+            "6",
+            "--size",
+            "160x120",
+            "--out",
+        ])
         .arg(out)
         .env("RAYON_NUM_THREADS", threads.to_string())
         .output()
         .expect("ardet starts");
-    assert!(output.status.success(), "ablation failed:\n{}", String::from_utf8_lossy(&output.stderr));
+    assert!(
+        output.status.success(),
+        "ablation failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
     String::from_utf8(output.stdout).expect("UTF-8 tables")
 }
 
@@ -28,7 +41,11 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             if path.is_dir() {
                 stack.push(path);
             } else {
-                let name = path.strip_prefix(dir).expect("inside").to_string_lossy().into_owned();
+                let name = path
+                    .strip_prefix(dir)
+                    .expect("inside")
+                    .to_string_lossy()
+                    .into_owned();
                 out.insert(name, std::fs::read(&path).expect("readable file"));
             }
         }
@@ -41,10 +58,28 @@ fn ablation_prints_both_tables_and_writes_identical_bytes_with_one_and_two_threa
     let dir = tempfile::tempdir().expect("tempdir");
     let (one, two) = (dir.path().join("one"), dir.path().join("two"));
     let tables = run_ablation(&one, 1);
-    assert_eq!(run_ablation(&two, 2), tables, "printed tables differ between thread counts");
-    assert!(tables.contains("Table 1") && tables.contains("Table 2"), "{tables}");
-    for row in ["SSD", "OC+SSD", "SF+OC+SSD", "OSM+OC+SSD", "ALL", "SF+SSD", "OSM+SSD"] {
-        assert!(tables.lines().any(|l| l.starts_with(&format!("{row} "))), "row {row} missing:\n{tables}");
+    assert_eq!(
+        run_ablation(&two, 2),
+        tables,
+        "printed tables differ between thread counts"
+    );
+    assert!(
+        tables.contains("Table 1") && tables.contains("Table 2"),
+        "{tables}"
+    );
+    for row in [
+        "SSD",
+        "OC+SSD",
+        "SF+OC+SSD",
+        "OSM+OC+SSD",
+        "ALL",
+        "SF+SSD",
+        "OSM+SSD",
+    ] {
+        assert!(
+            tables.lines().any(|l| l.starts_with(&format!("{row} "))),
+            "row {row} missing:\n{tables}"
+        );
     }
     let (a, b) = (files(&one), files(&two));
     for name in [
@@ -58,7 +93,11 @@ fn ablation_prints_both_tables_and_writes_identical_bytes_with_one_and_two_threa
         "results/all.json",
         "results/sf_oc_ssd.json",
     ] {
-        assert!(a.contains_key(name), "{name} not written; got {:?}", a.keys().collect::<Vec<_>>());
+        assert!(
+            a.contains_key(name),
+            "{name} not written; got {:?}",
+            a.keys().collect::<Vec<_>>()
+        );
     }
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for (name, bytes) in &a {
