@@ -71,10 +71,14 @@ pub enum DetectorArg {
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let parsed = s.split_once('x').and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
+    let parsed = s
+        .split_once('x')
+        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
     match parsed {
         Some((w, h)) if w >= 16 && h >= 16 => Ok((w, h)),
-        _ => Err(format!("expected WIDTHxHEIGHT with both sides ≥ 16, e.g. 640x480, got {s:?}")),
+        _ => Err(format!(
+            "expected WIDTHxHEIGHT with both sides ≥ 16, e.g. 640x480, got {s:?}"
+        )),
     }
 }
 
