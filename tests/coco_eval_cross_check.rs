@@ -10,6 +10,7 @@
 //! The interpreter is `$ARDET_PYTHON`, else `<workspace>/.venv/bin/python` (made by
 //! `scripts/python-env`); when neither exists the test fails.
 
+use ardet_tests::Rng;
 use std::path::{Path, PathBuf};
 use std::process::Command;
 
@@ -17,37 +18,6 @@ use ardet_eval::{
     CocoAnnotation, CocoCategory, CocoDetection, CocoImage, CocoInstances, evaluate, load_results,
     save_results,
 };
-
-/// splitmix64: a tiny seeded generator, so the data sets never change.
-struct Rng(u64);
-
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9E37_79B9_7F4A_7C15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-        z ^ (z >> 31)
-    }
-    /// Uniform in [0, 1).
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    fn chance(&mut self, p: f64) -> bool {
-        self.unit() < p
-    }
-    fn shuffle<T>(&mut self, v: &mut [T]) {
-        for i in (1..v.len()).rev() {
-            v.swap(i, self.below(i + 1));
-        }
-    }
-}
 
 /// A box of one of three size classes; coordinates rounded to 0.01 or left as raw doubles.
 fn random_box(rng: &mut Rng, round: bool) -> [f64; 4] {

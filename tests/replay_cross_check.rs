@@ -13,35 +13,11 @@
 use std::path::Path;
 use std::process::Command;
 
-use ardet_tests::{WORKSPACE, ardet_binary, python};
+use ardet_tests::{Rng, WORKSPACE, ardet_binary, python};
 use serde_json::Value;
 
 const STREAMS: u64 = 24;
 const TOLERANCE: f64 = 1e-9;
-
-/// SplitMix64.
-struct Rng(u64);
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.next_u64() % n as u64) as usize
-    }
-    fn chance(&mut self, p: f64) -> bool {
-        self.unit() < p
-    }
-}
 
 /// The database both implementations read: entries by name and by id, a spread of radii.
 const SCALE_DB: &str = r#"

@@ -10,29 +10,8 @@ use ardet::core::{
     ArFrame, BBox, Category, DetectContext, Detection, Detector, Gravity, Intrinsics,
 };
 use ardet::paper::{Modules, PaperConfig, paper_pipeline};
-use ardet_tests::ardet_binary;
+use ardet_tests::{Rng, ardet_binary};
 use serde_json::{Value, json};
-
-/// SplitMix64.
-struct Rng(u64);
-impl Rng {
-    fn next_u64(&mut self) -> u64 {
-        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
-        let mut z = self.0;
-        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
-        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
-        z ^ (z >> 31)
-    }
-    fn unit(&mut self) -> f64 {
-        (self.next_u64() >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-    fn below(&mut self, n: usize) -> usize {
-        (self.unit() * n as f64) as usize % n
-    }
-}
 
 const LABELS: [&str; 5] = ["chair", "couch", "dining table", "cup", "tv"];
 
