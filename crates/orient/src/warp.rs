@@ -14,24 +14,52 @@
 //! Source coordinates are 32.32 fixed point, stepped incrementally along an output row; the
 //! bilinear weights are 7-bit (`1/128` pixel; OpenCV's warps use `1/32`), the four weights
 //! sum to `2^14`, and the result is rounded to the nearest 0–255 value, as OpenCV's 8-bit
-//! warps do. The tensor value is then a table lookup of `(raw·scale − mean[c]) / std[c]`, so
-//! `warp_into_tensor` equals the normalisation of `warp_into_rgb8` exactly. Each row is split
-//! into the span whose 2x2 taps are all inside the image (the inner loop: no clamping, two
-//! 8-byte loads per pixel), the border bands (clamped taps) and pad; the spans are computed
-//! exactly in integers from the same fixed-point coordinates the loop uses, so the loop never
-//! reads outside the image (and every access is bounds-checked regardless).
+//! warps do. The tensor value is `(raw·scale − mean[c]) / std[c]` of that raw value, from a
+//! table in the portable path and evaluated four columns at a time in SSE registers in the
+//! NCHW vector path (the same three IEEE single-precision operations in the same order, so
+//! the same bits; a unit test checks it), so `warp_into_tensor` equals the normalisation of
+//! `warp_into_rgb8` exactly. Each row is split into the span whose 2x2 taps are all inside
+//! the image (the inner loop: no clamping), the border bands (clamped taps) and pad; the
+//! spans are computed exactly in integers from the same fixed-point coordinates the loop
+//! uses (bounds found from a floating-point guess checked with exact `i128` tests, with a
+//! bisection fallback: no integer division per row).
 //!
 //! # The inner loop
 //! A portable kernel (`bilinear` per pixel, 16-bit horizontal lerps and a 32-bit vertical
-//! one) and, on `x86_64`, an SSE2 kernel that evaluates the same integer sum for the three
-//! channels of a pixel at once with `pmaddwd`; a unit test checks that both agree bit for
-//! bit. SSE2 is part of the `x86_64` baseline, so no run-time detection is needed, but calling
-//! a `#[target_feature]` function still takes one `unsafe` block: the only `unsafe` in the
-//! crate, justified by measurement: 640x480 → 300x300 NCHW f32 at a 30° roll, minimum of 500
-//! runs on the shared 2-core development machine, 657 µs with the portable kernel and 400 µs
-//! with SSE2 in the same session (1.6×). The compiler does not autovectorise the 3-channel
-//! gather on its own (a lane-wise rewrite for it was slower than the scalar kernel).
+//! one, every load bounds-checked) and, on `x86_64`, two vector kernels that evaluate the
+//! same integer sum for the three channels of a pixel at once with `pmaddwd`, horizontally
+//! then vertically, four columns per step: the weights of the four columns from one
+//! register (the low 32 bits of their coordinates); the vertical stage per column for the
+//! interleaved outputs (RGB8 packed and stored 12 bytes at a time), or after a 4x4
+//! transpose, per channel, for the NCHW planes (four `f32` per plane at a time). The SSE2
+//! kernel (the `x86_64` baseline) takes four 8-byte loads per pixel and unpacks; the SSSE3
+//! kernel, chosen at run time with `is_x86_feature_detected!`, takes two and one `pshufb`
+//! per tap row instead of the unpacking. A unit test checks that both agree with the
+//! portable kernel bit for bit, into every sink, including the columns at the end of the
+//! image.
+//!
+//! `unsafe` is confined to this inner loop: calling the `#[target_feature]` kernels (SSE2 is
+//! always present; SSSE3 only after detection), the kernels' unchecked 8-byte loads (one
+//! range check per group of four columns, `o + stride + 11 ≤ data.len()` for each column's
+//! top-left tap offset `o`, guards them; a group that fails it, at the image's last bytes,
+//! takes the portable kernel), and the unaligned 16-byte `f32` stores into bounds-checked
+//! 4-element slices. It is justified by measurement: 640x480 RGB8 → 300x300 at a 30° roll
+//! (the bench workload), minimum of 500 runs on the shared 2-core development machine, in
+//! one session: the previous one-column-at-a-time SSE2 kernel 329 µs (RGB8) and 387 µs (NCHW
+//! f32); this SSE2 kernel 254 and 267 µs; the SSSE3 kernel 209 and 231 µs (the portable
+//! kernel took 657 µs NCHW in an earlier session). The compiler does not autovectorise the
+//! 3-channel gather on its own.
 
+#[cfg(target_arch = "x86_64")]
+use std::arch::x86_64::{
+    __m128, __m128i, _mm_add_epi32, _mm_and_si128, _mm_cvtepi32_ps, _mm_cvtsi128_si32,
+    _mm_cvtsi128_si64, _mm_div_ps, _mm_loadl_epi64, _mm_madd_epi16, _mm_move_epi64, _mm_mul_ps,
+    _mm_or_si128, _mm_packs_epi32, _mm_packus_epi16, _mm_set1_epi32, _mm_set1_epi64x, _mm_set1_ps,
+    _mm_setr_epi8, _mm_setr_epi32, _mm_setzero_si128, _mm_shuffle_epi8, _mm_shuffle_epi32,
+    _mm_slli_epi32, _mm_srai_epi32, _mm_srli_epi32, _mm_srli_epi64, _mm_srli_si128, _mm_storeu_ps,
+    _mm_sub_epi32, _mm_sub_ps, _mm_unpackhi_epi32, _mm_unpackhi_epi64, _mm_unpacklo_epi8,
+    _mm_unpacklo_epi32, _mm_unpacklo_epi64,
+};
 use std::fmt;
 use std::ops::Range;
 
@@ -58,6 +86,10 @@ const WEIGHT_SHIFT: u32 = FRAC_BITS - WEIGHT_BITS;
 const WEIGHT_MASK: i64 = (1 << WEIGHT_BITS) - 1;
 /// Rounding term of the `2^14`-scaled bilinear sum.
 const ROUND: i32 = 1 << (2 * WEIGHT_BITS - 1);
+/// Bytes past `o + stride` (`o` a column's top-left tap offset) that the vector kernels may
+/// read: 8-byte loads at `o + stride` and (SSE2) `o + stride + 3`.
+#[cfg(target_arch = "x86_64")]
+const TAP_SLACK: usize = 3 + 8;
 /// Largest accepted source step per output pixel: a warp that shrinks more than this is
 /// treated as singular (its fixed-point steps would not fit).
 const MAX_STEP: f64 = (1u64 << 24) as f64;
@@ -180,11 +212,19 @@ impl Warper {
                     ChannelOrder::Rgb => (p0, p1, p2),
                     ChannelOrder::Bgr => (p2, p1, p0),
                 };
+                let norm = Norm::of(spec);
                 let rows = pr
                     .chunks_exact_mut(w)
                     .zip(pg.chunks_exact_mut(w))
                     .zip(pb.chunks_exact_mut(w))
-                    .map(|((r, g), b)| PlanarF32 { r, g, b, lut, pad });
+                    .map(|((r, g), b)| PlanarF32 {
+                        r,
+                        g,
+                        b,
+                        lut,
+                        norm: &norm,
+                        pad,
+                    });
                 geometry.run(content, w, rows);
             }
             Layout::Nhwc => {
@@ -322,30 +362,38 @@ impl Span<'_> {
     fn fill<S: RowSink>(&self, cols: Range<usize>, sink: &mut S) {
         #[cfg(target_arch = "x86_64")]
         {
-            // SAFETY: SSE2 is part of the x86_64 baseline, so the `sse2` target feature the
-            // callee is compiled with is always present. The callee is safe code (no raw
-            // pointers; every load is bounds-checked); only the call needs `unsafe`.
-            unsafe { self.fill_sse2(cols, sink) }
+            if std::arch::is_x86_feature_detected!("ssse3") {
+                // SAFETY: the CPU has SSSE3 (detected just above), the only target feature
+                // the callee is compiled with beyond the x86_64 baseline.
+                unsafe { self.fill_ssse3(cols, sink) }
+            } else {
+                // SAFETY: SSE2 is part of the x86_64 baseline, so the `sse2` target feature
+                // the callee is compiled with is always present.
+                unsafe { self.fill_sse2(cols, sink) }
+            }
         }
         #[cfg(not(target_arch = "x86_64"))]
         self.fill_scalar(cols, sink)
     }
 
     /// The portable kernel: [`bilinear`] per pixel.
-    #[cfg_attr(target_arch = "x86_64", allow(dead_code))]
     fn fill_scalar<S: RowSink>(&self, cols: Range<usize>, sink: &mut S) {
         let (mut x, mut y) = (self.x, self.y);
         for i in cols {
-            let (o, wx, wy) = self.tap(x, y);
+            sink.put(i, self.sample(x, y));
             x += self.step_x;
             y += self.step_y;
-            let (top, bottom) = (load8(self.data, o), load8(self.data, o + self.stride));
-            let (Some(top), Some(bottom)) = (top.first_chunk::<6>(), bottom.first_chunk::<6>())
-            else {
-                continue;
-            };
-            sink.put(i, bilinear(top, bottom, wx, wy));
         }
+    }
+
+    /// The portable kernel's value at fixed-point coordinates `(x, y)` of the span.
+    #[inline(always)]
+    fn sample(&self, x: i64, y: i64) -> [u8; 3] {
+        let (o, wx, wy) = self.tap(x, y);
+        let six = |b: [u8; 8]| [b[0], b[1], b[2], b[3], b[4], b[5]];
+        let top = six(load8(self.data, o));
+        let bottom = six(load8(self.data, o + self.stride));
+        bilinear(&top, &bottom, wx, wy)
     }
 
     /// Byte offset of the top-left tap and the weights of column `(x, y)`.
@@ -358,46 +406,202 @@ impl Span<'_> {
         (yi * self.stride + 3 * xi, wx, wy)
     }
 
-    /// The SSE2 kernel, equal to [`Span::fill_scalar`] bit for bit: the same four-weight
-    /// sum, evaluated vertically first with `pmaddwd` on (top, bottom) byte pairs and then
-    /// horizontally on (left, right) pairs, the three channels of a pixel at once.
+    /// The SSE2 kernel's horizontal stage (see [`Span::fill_vector`]): four 8-byte loads
+    /// per pixel, the left and right pixels of both tap rows; unpacking the left and right
+    /// bytes of r, g, b into (left, right) word pairs makes `pmaddwd` with `(128 − wx, wx)`
+    /// the horizontal lerp of each row.
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "sse2")]
     fn fill_sse2<S: RowSink>(&self, cols: Range<usize>, sink: &mut S) {
-        use std::arch::x86_64::{
-            _mm_add_epi32, _mm_cvtsi64_si128, _mm_cvtsi128_si32, _mm_madd_epi16, _mm_or_si128,
-            _mm_packs_epi32, _mm_packus_epi16, _mm_set1_epi32, _mm_setzero_si128, _mm_slli_epi32,
-            _mm_slli_si128, _mm_srai_epi32, _mm_srli_si128, _mm_unpackhi_epi8, _mm_unpacklo_epi8,
-        };
+        let (data, stride) = (self.data.as_ptr(), self.stride);
         let zero = _mm_setzero_si128();
-        let round = _mm_set1_epi32(ROUND);
-        let one = 1i32 << WEIGHT_BITS;
-        let (mut x, mut y) = (self.x, self.y);
-        for i in cols {
-            let (o, wx, wy) = self.tap(x, y);
-            x += self.step_x;
-            y += self.step_y;
-            let top = i64::from_le_bytes(load8(self.data, o));
-            let bottom = i64::from_le_bytes(load8(self.data, o + self.stride));
-            // Bytes t0 b0 t1 b1 …: the (top, bottom) pair of every byte of the two tap rows.
-            let pairs = _mm_unpacklo_epi8(_mm_cvtsi64_si128(top), _mm_cvtsi64_si128(bottom));
-            // As words: the pairs of (r_l, g_l, b_l, r_r), then of (g_r, b_r, -, -).
-            let lo = _mm_unpacklo_epi8(pairs, zero);
-            let hi = _mm_unpackhi_epi8(pairs, zero);
-            let (wx, wy) = (wx as i32, wy as i32);
-            let vertical = _mm_set1_epi32((wy << 16) | (one - wy));
-            let v_lo = _mm_madd_epi16(lo, vertical); // [L_r, L_g, L_b, R_r], each ≤ 32640
-            let v_hi = _mm_madd_epi16(hi, vertical); // [R_g, R_b, -, -]
-            let right = _mm_or_si128(_mm_srli_si128::<12>(v_lo), _mm_slli_si128::<4>(v_hi));
-            // (L_c, R_c) word pairs in lanes 0..2.
-            let left_right = _mm_or_si128(v_lo, _mm_slli_epi32::<16>(right));
-            let horizontal = _mm_set1_epi32((wx << 16) | (one - wx));
-            let sum = _mm_add_epi32(_mm_madd_epi16(left_right, horizontal), round);
-            let value = _mm_srai_epi32::<{ 2 * WEIGHT_BITS as i32 }>(sum);
-            let bytes = _mm_cvtsi128_si32(_mm_packus_epi16(_mm_packs_epi32(value, value), zero));
-            let [r, g, b, _] = bytes.to_le_bytes();
-            sink.put(i, [r, g, b]);
+        let pixel = |o: usize, horizontal: __m128i| {
+            // SAFETY: `each_group` calls `pixel` only with `o + stride + TAP_SLACK ≤
+            // data.len()` (checked for every column of the group first), so the four 8-byte
+            // reads at `o`, `o + 3`, `o + stride` and `o + stride + 3` are inside `data`;
+            // `_mm_loadl_epi64` has no alignment requirement.
+            let [tl, tr, bl, br] = unsafe {
+                [o, o + 3, o + stride, o + stride + 3]
+                    .map(|o| _mm_loadl_epi64(data.add(o).cast::<__m128i>()))
+            };
+            let top = _mm_unpacklo_epi8(_mm_unpacklo_epi8(tl, tr), zero);
+            let bottom = _mm_unpacklo_epi8(_mm_unpacklo_epi8(bl, br), zero);
+            let t = _mm_madd_epi16(top, horizontal);
+            let b = _mm_madd_epi16(bottom, horizontal);
+            _mm_or_si128(t, _mm_slli_epi32::<16>(b))
+        };
+        self.fill_vector(cols, sink, pixel);
+    }
+
+    /// The SSSE3 kernel's horizontal stage (see [`Span::fill_vector`]): two 8-byte loads per
+    /// pixel and one `pshufb` per tap row, which puts the (left, right) byte pairs of r, g, b
+    /// in zero-extended word pairs for `pmaddwd` (no unpacking). Chosen at run time where
+    /// the CPU has SSSE3 (module docs: measured faster than [`Span::fill_sse2`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "ssse3")]
+    fn fill_ssse3<S: RowSink>(&self, cols: Range<usize>, sink: &mut S) {
+        let (data, stride) = (self.data.as_ptr(), self.stride);
+        // Bytes (0, 3), (1, 4), (2, 5) of a tap row, i.e. (left, right) of r, g and b, each
+        // byte zero-extended to a word (index −1 gives 0); lane 3 is 0.
+        let pairs = _mm_setr_epi8(0, -1, 3, -1, 1, -1, 4, -1, 2, -1, 5, -1, -1, -1, -1, -1);
+        let pixel = |o: usize, horizontal: __m128i| {
+            // SAFETY: `each_group` calls `pixel` only with `o + stride + TAP_SLACK ≤
+            // data.len()` (checked for every column of the group first), so the two 8-byte
+            // reads at `o` and `o + stride` are inside `data`; `_mm_loadl_epi64` has no
+            // alignment requirement.
+            let [top, bottom] =
+                unsafe { [o, o + stride].map(|o| _mm_loadl_epi64(data.add(o).cast::<__m128i>())) };
+            let t = _mm_madd_epi16(_mm_shuffle_epi8(top, pairs), horizontal);
+            let b = _mm_madd_epi16(_mm_shuffle_epi8(bottom, pairs), horizontal);
+            _mm_or_si128(t, _mm_slli_epi32::<16>(b))
+        };
+        self.fill_vector(cols, sink, pixel);
+    }
+
+    /// The vector kernels, equal to [`Span::fill_scalar`] bit for bit: the same four-weight
+    /// sum, horizontally first, then vertically, with `pmaddwd`. `pixel(o, horizontal)` is a
+    /// kernel's horizontal stage for one column (top-left tap offset `o`, `(128 − wx, wx)`
+    /// word pairs broadcast): lanes 0–2 hold `T_c | B_c << 16`, the horizontal lerps
+    /// (≤ 32640) of the top and bottom tap rows of r, g, b, lane 3 junk. Four columns at a
+    /// time ([`Span::each_group`]), the vertical stage is `pmaddwd` with `(128 − wy, wy)`,
+    /// rounding and `>> 14`: per column with its weights broadcast for the interleaved sinks
+    /// ([`vertical_columns`]), or after a 4x4 transpose, one register per channel with the
+    /// four columns' weights as they come, for the NCHW planes ([`vertical_channels`]).
+    /// Spans shorter than four columns take the portable kernel.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    fn fill_vector<S, P>(&self, cols: Range<usize>, sink: &mut S, pixel: P)
+    where
+        S: RowSink,
+        P: Fn(usize, __m128i) -> __m128i,
+    {
+        let n = cols.len();
+        if n < 4 {
+            self.fill_scalar(cols, sink);
+            return;
         }
+        match sink.vector() {
+            VectorRow::Rgb8(mut row) => self.each_group(
+                cols,
+                &pixel,
+                &mut row,
+                |row: &mut &mut [u8], i, rows, vertical| {
+                    store_rgb8(row, i, vertical_columns(rows, vertical))
+                },
+                |row, i, rgb| row[3 * i..3 * i + 3].copy_from_slice(&rgb),
+            ),
+            VectorRow::Planar(mut planar) => {
+                let norm = planar.norm.sse2();
+                self.each_group(
+                    cols,
+                    &pixel,
+                    &mut planar,
+                    |planar: &mut PlanarRow<'_>, i, rows, vertical| {
+                        planar.store(&norm, i, vertical_channels(rows, vertical))
+                    },
+                    |planar, i, rgb| planar.put(i, rgb),
+                );
+            }
+            VectorRow::Pixels => self.each_group(
+                cols,
+                &pixel,
+                sink,
+                |sink: &mut S, i, rows, vertical| {
+                    for (d, px) in vertical_columns(rows, vertical).into_iter().enumerate() {
+                        sink.put(i + d, to_rgb(px));
+                    }
+                },
+                |sink, i, rgb| sink.put(i, rgb),
+            ),
+        }
+    }
+
+    /// Writes columns `cols` (`cols.len() ≥ 4`) to `out` in groups of four from the first:
+    /// `store4(out, i, horizontal stages of columns i..i + 4, their (128 − wy, wy) word
+    /// pairs)`; the last group is the span's last four
+    /// columns, which may overlap the one before (those columns are then written twice, with
+    /// the same values).
+    ///
+    /// Where every column of a group has `o + stride + TAP_SLACK ≤ data.len()` (`o` its
+    /// top-left tap offset: all but the columns whose taps touch the last 11 bytes of the
+    /// image; the safe span guarantees only the 6 bytes of two pixels at `o` and
+    /// `o + stride`), `pixel` for each (the vector kernels' unchecked loads rely on this
+    /// check); otherwise the portable kernel's values, column by column through `store1`.
+    /// The weights of the four columns come from the low 32 bits of their coordinates in one
+    /// register (`FRAC_BITS = 32`: bits 25–31 are the 7 weight bits).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    fn each_group<T: ?Sized, P, F4, F1>(
+        &self,
+        cols: Range<usize>,
+        pixel: &P,
+        out: &mut T,
+        mut store4: F4,
+        mut store1: F1,
+    ) where
+        P: Fn(usize, __m128i) -> __m128i,
+        F4: FnMut(&mut T, usize, [__m128i; 4], __m128i),
+        F1: FnMut(&mut T, usize, [u8; 3]),
+    {
+        const _: () = assert!(FRAC_BITS == 32 && WEIGHT_SHIFT == 25);
+        let (sx, sy) = (self.step_x, self.step_y);
+        let stride = self.stride;
+        // The largest top-left tap offset whose loads `pixel` may make lie inside `data`.
+        let limit = self.data.len().checked_sub(stride + TAP_SLACK);
+        // Low 32 bits of `d·step`, d = 0..4 (truncation to i32 keeps exactly the low 32
+        // bits; the additions below wrap mod 2^32).
+        let lanes =
+            |step: i64| _mm_setr_epi32(0, step as i32, (2 * step) as i32, (3 * step) as i32);
+        let (lanes_x, lanes_y) = (lanes(sx), lanes(sy));
+        let one = _mm_set1_epi32(1 << WEIGHT_BITS);
+        // `(128 − w, w)` word pairs of the four columns, `w = bits 25–31 of p + d·step`.
+        let weights = |p: i64, lanes: __m128i| {
+            let w = _mm_srli_epi32::<{ WEIGHT_SHIFT as i32 }>(_mm_add_epi32(
+                _mm_set1_epi32(p as i32),
+                lanes,
+            ));
+            _mm_add_epi32(_mm_sub_epi32(_mm_slli_epi32::<16>(w), w), one)
+        };
+        let n = cols.len();
+        let mut next = 0;
+        while next < n {
+            // The last group may overlap the one before.
+            let k = next.min(n - 4);
+            next += 4;
+            let i = cols.start + k;
+            let x = self.x + k as i64 * sx;
+            let y = self.y + k as i64 * sy;
+            let offsets = [0, 1, 2, 3].map(|d| self.tap(x + d * sx, y + d * sy).0);
+            let Some(limit) = limit.filter(|&limit| offsets.iter().all(|&o| o <= limit)) else {
+                for (d, rgb) in self.group_scalar(x, y).into_iter().enumerate() {
+                    store1(out, i + d, rgb);
+                }
+                continue;
+            };
+            debug_assert!(limit + stride + TAP_SLACK <= self.data.len());
+            let h = weights(x, lanes_x);
+            let rows = [
+                pixel(offsets[0], _mm_shuffle_epi32::<0x00>(h)),
+                pixel(offsets[1], _mm_shuffle_epi32::<0x55>(h)),
+                pixel(offsets[2], _mm_shuffle_epi32::<0xAA>(h)),
+                pixel(offsets[3], _mm_shuffle_epi32::<0xFF>(h)),
+            ];
+            store4(out, i, rows, weights(y, lanes_y));
+        }
+    }
+}
+
+impl Span<'_> {
+    /// The portable kernel's values of the four columns from `(x, y)` (out of line: the
+    /// vector kernels need it only at the image's last bytes).
+    #[cfg(target_arch = "x86_64")]
+    #[cold]
+    #[inline(never)]
+    fn group_scalar(&self, x: i64, y: i64) -> [[u8; 3]; 4] {
+        let (sx, sy) = (self.step_x, self.step_y);
+        [0, 1, 2, 3].map(|d| self.sample(x + d * sx, y + d * sy))
     }
 }
 
@@ -505,8 +709,9 @@ impl<'a> Geometry<'a> {
         // Candidate columns: the real interval widened by a column each side (the exact
         // integer test below decides), clamped to the content columns.
         let (c0, c1) = (content.x0 as f64, content.x1 as f64);
-        let first = (t0.clamp(c0 - 2.0, c1 + 2.0).floor() - 1.0).max(c0);
-        let last = (t1.clamp(c0 - 2.0, c1 + 2.0).ceil() + 1.0).min(c1 - 1.0);
+        // (Integer rounding of values clamped to a small range: exact, and no libm call.)
+        let first = (floor_i64(t0.clamp(c0 - 2.0, c1 + 2.0)) as f64 - 1.0).max(c0);
+        let last = (ceil_i64(t1.clamp(c0 - 2.0, c1 + 2.0)) as f64 + 1.0).min(c1 - 1.0);
         if first > last {
             return None;
         }
@@ -663,33 +868,75 @@ fn real_interval(a: f64, b: f64, lo: f64, hi: f64) -> (f64, f64) {
 }
 
 /// The `k ∈ [0, n)` with `lo ≤ x + k·d ≤ hi`, exactly, as an inclusive `(k0, k1)`; empty when
-/// `k0 > k1`.
+/// `k0 > k1`. `x + k·d` is monotone in `k`, so each end is the first `k` where a monotone
+/// predicate turns true: a floating-point guess (`⌈(bound − x)/d⌉` or `⌊(bound − x)/d⌋ + 1`)
+/// checked with exact `i128` tests, and a bisection where the check fails (no integer
+/// division: this runs four times per output row).
 fn fixed_interval(x: i64, d: i64, lo: i64, hi: i64, n: i64) -> (i64, i64) {
-    let (x, d, lo, hi) = (x as i128, d as i128, lo as i128, hi as i128);
+    let at = |k: i64| x as i128 + k as i128 * d as i128;
+    let (lo_w, hi_w) = (lo as i128, hi as i128);
+    let ratio = |bound: i64| (bound as f64 - x as f64) / d as f64;
     let (k0, k1) = if d == 0 {
         if lo <= x && x <= hi {
-            (0, n as i128 - 1)
+            (0, n - 1)
         } else {
             (1, 0)
         }
     } else if d > 0 {
-        (ceil_div(lo - x, d), (hi - x).div_euclid(d))
+        (
+            first_true(n, ceil_i64(ratio(lo)), |k| at(k) >= lo_w),
+            first_true(n, floor_i64(ratio(hi)).saturating_add(1), |k| at(k) > hi_w) - 1,
+        )
     } else {
-        (ceil_div(x - hi, -d), (x - lo).div_euclid(-d))
+        (
+            first_true(n, ceil_i64(ratio(hi)), |k| at(k) <= hi_w),
+            first_true(n, floor_i64(ratio(lo)).saturating_add(1), |k| at(k) < lo_w) - 1,
+        )
     };
-    let k0 = k0.max(0);
-    let k1 = k1.min(n as i128 - 1);
-    // Both lie in [0, n) whenever the interval is non-empty, so they fit i64.
-    if k0 > k1 {
-        (1, 0)
+    if k0 > k1 { (1, 0) } else { (k0, k1) }
+}
+
+/// `⌈v⌉` as an integer (saturating; NaN gives 0), without a libm call (SSE2 has no
+/// rounding instruction).
+fn ceil_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) < v {
+        t.saturating_add(1)
     } else {
-        (k0 as i64, k1 as i64)
+        t
     }
 }
 
-/// `⌈a / b⌉` for `b > 0`.
-fn ceil_div(a: i128, b: i128) -> i128 {
-    -(-a).div_euclid(b)
+/// `⌊v⌋` as an integer (saturating; NaN gives 0).
+fn floor_i64(v: f64) -> i64 {
+    let t = v as i64;
+    if (t as f64) > v {
+        t.saturating_sub(1)
+    } else {
+        t
+    }
+}
+
+/// The first `k ∈ [0, n]` with `pred(k)` (`n` when there is none) for a `pred` that is false
+/// and then true: `guess` (clamped to `[0, n]`) when it checks out, else a bisection, so the
+/// result is exact whatever the guess.
+fn first_true(n: i64, guess: i64, pred: impl Fn(i64) -> bool) -> i64 {
+    let n = n.max(0);
+    let k = guess.clamp(0, n);
+    if (k == n || pred(k)) && (k == 0 || !pred(k - 1)) {
+        return k;
+    }
+    // Invariant: the answer lies in [low, high].
+    let (mut low, mut high) = (0, n);
+    while low < high {
+        let mid = low + (high - low) / 2;
+        if pred(mid) {
+            high = mid;
+        } else {
+            low = mid + 1;
+        }
+    }
+    low
 }
 
 fn intersect(a: (i64, i64), b: (i64, i64)) -> (i64, i64) {
@@ -702,6 +949,178 @@ trait RowSink {
     fn pad(&mut self, range: Range<usize>);
     /// Column `i` gets source values `rgb`.
     fn put(&mut self, i: usize, rgb: [u8; 3]);
+    /// How the vector kernels write four columns at once: by default through [`RowSink::put`].
+    #[cfg(target_arch = "x86_64")]
+    fn vector(&mut self) -> VectorRow<'_> {
+        VectorRow::Pixels
+    }
+}
+
+/// A row as the vector kernels write it (see [`RowSink::vector`]).
+#[cfg(target_arch = "x86_64")]
+enum VectorRow<'a> {
+    /// Interleaved RGB8: [`store_rgb8`].
+    Rgb8(&'a mut [u8]),
+    /// NCHW planes, normalised in registers: [`PlanarRow::store`].
+    Planar(PlanarRow<'a>),
+    /// Column by column through [`RowSink::put`].
+    Pixels,
+}
+
+/// `(raw·scale − mean) / std` per **source** channel: [`TensorSpec::normalise`]'s operands,
+/// so that evaluating it in SSE registers (IEEE single precision, the same three operations
+/// in the same order) gives the tables' values bit for bit.
+#[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+struct Norm {
+    scale: f32,
+    mean: [f32; 3],
+    std: [f32; 3],
+}
+
+impl Norm {
+    fn of(spec: &TensorSpec) -> Self {
+        let tensor = |c: usize| spec.channel_order.tensor_channel(c);
+        Norm {
+            scale: spec.scale,
+            mean: [0, 1, 2].map(|c| spec.mean[tensor(c)]),
+            std: [0, 1, 2].map(|c| spec.std[tensor(c)]),
+        }
+    }
+
+    /// The operands broadcast to four lanes.
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "sse2")]
+    fn sse2(&self) -> NormSse2 {
+        NormSse2 {
+            scale: _mm_set1_ps(self.scale),
+            mean: self.mean.map(|m| _mm_set1_ps(m)),
+            std: self.std.map(|s| _mm_set1_ps(s)),
+        }
+    }
+}
+
+/// [`Norm`] in SSE registers.
+#[cfg(target_arch = "x86_64")]
+struct NormSse2 {
+    scale: __m128,
+    mean: [__m128; 3],
+    std: [__m128; 3],
+}
+
+/// One row of each NCHW plane, indexed by source channel, for the vector kernels.
+#[cfg(target_arch = "x86_64")]
+struct PlanarRow<'a> {
+    r: &'a mut [f32],
+    g: &'a mut [f32],
+    b: &'a mut [f32],
+    norm: &'a Norm,
+}
+
+#[cfg(target_arch = "x86_64")]
+impl PlanarRow<'_> {
+    /// Columns `i..i + 4` from [`vertical_channels`] (one register per source channel):
+    /// `(raw·scale − mean) / std` four columns at a time.
+    #[target_feature(enable = "sse2")]
+    #[inline]
+    fn store(&mut self, norm: &NormSse2, i: usize, channels: [__m128i; 3]) {
+        let planes = [&mut *self.r, &mut *self.g, &mut *self.b];
+        for (c, (plane, raw)) in planes.into_iter().zip(channels).enumerate() {
+            let scaled = _mm_mul_ps(_mm_cvtepi32_ps(raw), norm.scale);
+            let value = _mm_div_ps(_mm_sub_ps(scaled, norm.mean[c]), norm.std[c]);
+            let out = &mut plane[i..i + 4];
+            // SAFETY: `out` is 4 writable `f32` (the slice index checked it), 16 bytes;
+            // `_mm_storeu_ps` has no alignment requirement.
+            unsafe { _mm_storeu_ps(out.as_mut_ptr(), value) }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+impl PlanarRow<'_> {
+    /// Column `i` gets source values `rgb`, normalised one by one (the same operations as
+    /// [`TensorSpec::normalise`], so the same values as the tables).
+    fn put(&mut self, i: usize, rgb: [u8; 3]) {
+        let n = self.norm;
+        let value = |c: usize| (rgb[c] as f32 * n.scale - n.mean[c]) / n.std[c];
+        self.r[i] = value(0);
+        self.g[i] = value(1);
+        self.b[i] = value(2);
+    }
+}
+
+/// The vertical stage of four columns (`rows[d]`: `T_c | B_c << 16` in lanes 0–2, see
+/// [`Span::fill_vector`]; `vertical`: the columns' `(128 − wy, wy)` word pairs), column by
+/// column: lanes 0–2 of each result are the rounded source channels (0–255), lane 3 junk.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn vertical_columns(rows: [__m128i; 4], vertical: __m128i) -> [__m128i; 4] {
+    let round = _mm_set1_epi32(ROUND);
+    let column = |rows: __m128i, vertical: __m128i| {
+        let sum = _mm_add_epi32(_mm_madd_epi16(rows, vertical), round);
+        _mm_srai_epi32::<{ 2 * WEIGHT_BITS as i32 }>(sum)
+    };
+    [
+        column(rows[0], _mm_shuffle_epi32::<0x00>(vertical)),
+        column(rows[1], _mm_shuffle_epi32::<0x55>(vertical)),
+        column(rows[2], _mm_shuffle_epi32::<0xAA>(vertical)),
+        column(rows[3], _mm_shuffle_epi32::<0xFF>(vertical)),
+    ]
+}
+
+/// The vertical stage of four columns (as [`vertical_columns`]) after a 4x4 transpose: one
+/// register per source channel, lane `d` for column `d`, the weights as they come.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn vertical_channels(rows: [__m128i; 4], vertical: __m128i) -> [__m128i; 3] {
+    let rg01 = _mm_unpacklo_epi32(rows[0], rows[1]);
+    let rg23 = _mm_unpacklo_epi32(rows[2], rows[3]);
+    let b01 = _mm_unpackhi_epi32(rows[0], rows[1]);
+    let b23 = _mm_unpackhi_epi32(rows[2], rows[3]);
+    let round = _mm_set1_epi32(ROUND);
+    [
+        _mm_unpacklo_epi64(rg01, rg23),
+        _mm_unpackhi_epi64(rg01, rg23),
+        _mm_unpacklo_epi64(b01, b23),
+    ]
+    .map(|channel| {
+        let sum = _mm_add_epi32(_mm_madd_epi16(channel, vertical), round);
+        _mm_srai_epi32::<{ 2 * WEIGHT_BITS as i32 }>(sum)
+    })
+}
+
+/// Source values of one [`vertical_columns`] column (lanes 0–2, each 0–255).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn to_rgb(px: __m128i) -> [u8; 3] {
+    let bytes = _mm_packus_epi16(_mm_packs_epi32(px, px), px);
+    let [r, g, b, _] = _mm_cvtsi128_si32(bytes).to_le_bytes();
+    [r, g, b]
+}
+
+/// Interleaved RGB8 columns `i..i + 4` of `row` from [`vertical_columns`]: packed
+/// to 16 bytes `r g b - r g b - …`, squeezed to 12 in two 64-bit registers.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "sse2")]
+#[inline]
+fn store_rgb8(row: &mut [u8], i: usize, px: [__m128i; 4]) {
+    let bytes = _mm_packus_epi16(_mm_packs_epi32(px[0], px[1]), _mm_packs_epi32(px[2], px[3]));
+    // Each 64-bit half `rgb- rgb-` to `rgbrgb 00`, then the upper half's 6 bytes moved
+    // down to bytes 6–11.
+    let low3 = _mm_set1_epi64x(0xff_ffff);
+    let next3 = _mm_set1_epi64x(0xffff_ff00_0000);
+    let halves = _mm_or_si128(
+        _mm_and_si128(bytes, low3),
+        _mm_and_si128(_mm_srli_epi64::<8>(bytes), next3),
+    );
+    let upper = _mm_and_si128(halves, _mm_setr_epi32(0, 0, -1, -1));
+    let packed = _mm_or_si128(_mm_move_epi64(halves), _mm_srli_si128::<2>(upper));
+    let out = &mut row[3 * i..3 * i + 12];
+    out[..8].copy_from_slice(&_mm_cvtsi128_si64(packed).to_le_bytes());
+    let last = _mm_cvtsi128_si32(_mm_srli_si128::<8>(packed));
+    out[8..].copy_from_slice(&last.to_le_bytes());
 }
 
 /// One row of each NCHW plane, indexed by source channel.
@@ -710,6 +1129,8 @@ struct PlanarF32<'a> {
     g: &'a mut [f32],
     b: &'a mut [f32],
     lut: &'a [[f32; 256]; 3],
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    norm: &'a Norm,
     pad: [f32; 3],
 }
 
@@ -725,6 +1146,16 @@ impl RowSink for PlanarF32<'_> {
         self.r[i] = self.lut[0][rgb[0] as usize];
         self.g[i] = self.lut[1][rgb[1] as usize];
         self.b[i] = self.lut[2][rgb[2] as usize];
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn vector(&mut self) -> VectorRow<'_> {
+        VectorRow::Planar(PlanarRow {
+            r: self.r,
+            g: self.g,
+            b: self.b,
+            norm: self.norm,
+        })
     }
 }
 
@@ -772,6 +1203,11 @@ impl RowSink for Rgb8<'_> {
     #[inline(always)]
     fn put(&mut self, i: usize, rgb: [u8; 3]) {
         self.row[3 * i..3 * i + 3].copy_from_slice(&rgb);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    fn vector(&mut self) -> VectorRow<'_> {
+        VectorRow::Rgb8(self.row)
     }
 }
 

@@ -370,10 +370,12 @@ fn fixed_intervals_are_exact() {
     assert_eq!(fixed_interval(i64::MAX / 2, -(1 << 40), 0, 10, 3), (1, 0));
 }
 
+/// Every vector kernel (and the dispatch) against the portable one, bit for bit, into each
+/// sink: RGB8, NCHW planes (normalised in registers) and NHWC (column by column). The source
+/// has no row padding, so spans that reach the last row near the right edge take the
+/// per-group portable fallback; the test checks that this happened.
 #[test]
-fn dispatched_kernel_equals_the_portable_one() {
-    // On x86_64 `Span::fill` runs the SSE2 kernel; it must equal the scalar kernel bit for
-    // bit (elsewhere both are the scalar kernel).
+fn vector_kernels_equal_the_portable_one() {
     let (w, h) = (37u32, 29u32);
     let mut data = Vec::new();
     let mut state = 12345u32;
@@ -382,15 +384,32 @@ fn dispatched_kernel_equals_the_portable_one() {
         data.push((state >> 24) as u8);
     }
     let src = ImageView::rgb8(&data, w, h).unwrap();
-    for (angle, scale) in [(0.0f64, 1.0), (0.3, 0.7), (2.0, 1.9), (-1.2, 0.4)] {
+    // Odd normalisation constants, so the register evaluation must match the tables exactly.
+    let spec = TensorSpec {
+        scale: 1.0 / 255.0,
+        mean: [0.485, 0.456, 0.406],
+        std: [0.229, 0.224, 0.225],
+        channel_order: ChannelOrder::Bgr,
+        ..TensorSpec::raw(50, 40)
+    };
+    let mut warper = Warper::new();
+    warper.update_lut(&spec);
+    let norm = Norm::of(&spec);
+    let (out_w, out_h) = (50usize, 40usize);
+    let (mut compared, mut near_end) = (0, 0);
+    for (angle, scale) in [
+        (0.0f64, 1.0),
+        (0.3, 0.7),
+        (2.0, 1.9),
+        (-1.2, 0.4),
+        (0.5, 1.3),
+    ] {
         let (s, c) = angle.sin_cos();
         // Source centre (18.5, 14.5) onto output centre (25, 20).
         let tx = 25.0 - scale * (c * 18.5 - s * 14.5);
         let ty = 20.0 - scale * (s * 18.5 + c * 14.5);
         let a = affine([scale * c, -scale * s, tx, scale * s, scale * c, ty]);
         let geometry = Geometry::new(&src, &a).unwrap();
-        let (out_w, out_h) = (50usize, 40usize);
-        let mut compared = 0;
         for j in 0..out_h {
             let Some(plan) = geometry.plan_row(j, PixelRect::full(out_w as u32, out_h as u32))
             else {
@@ -408,24 +427,175 @@ fn dispatched_kernel_equals_the_portable_one() {
                 step_x: geometry.step_x,
                 step_y: geometry.step_y,
             };
-            let (mut fast, mut portable) = (vec![0u8; 3 * out_w], vec![0u8; 3 * out_w]);
-            span.fill(
-                plan.safe.clone(),
-                &mut Rgb8 {
-                    row: &mut fast,
-                    pad: [0; 3],
-                },
-            );
-            span.fill_scalar(
-                plan.safe.clone(),
-                &mut Rgb8 {
-                    row: &mut portable,
-                    pad: [0; 3],
-                },
-            );
-            assert_eq!(fast, portable, "angle {angle}, row {j}");
+            let cols = plan.safe.clone();
+            // One output row of each kind, through `fill` as `kernel` picks it.
+            let run = |kernel: Kernel| {
+                let mut rgb = vec![0u8; 3 * out_w];
+                let mut planes = vec![0.0f32; 3 * out_w];
+                let mut nhwc = vec![0.0f32; 3 * out_w];
+                each_sink(&span, cols.clone(), kernel, &mut |sinks| match sinks {
+                    Sinks::Rgb8(f) => f(&mut Rgb8 {
+                        row: &mut rgb,
+                        pad: [0; 3],
+                    }),
+                    Sinks::Planar(f) => {
+                        let (r, rest) = planes.split_at_mut(out_w);
+                        let (g, b) = rest.split_at_mut(out_w);
+                        f(&mut PlanarF32 {
+                            r,
+                            g,
+                            b,
+                            lut: &warper.lut,
+                            norm: &norm,
+                            pad: [0.0; 3],
+                        })
+                    }
+                    Sinks::Nhwc(f) => f(&mut InterleavedF32 {
+                        row: &mut nhwc,
+                        position: [2, 1, 0],
+                        lut: &warper.lut,
+                        pad: [0.0; 3],
+                    }),
+                });
+                let bits = |v: &[f32]| v.iter().map(|f| f.to_bits()).collect::<Vec<_>>();
+                (rgb, bits(&planes), bits(&nhwc))
+            };
+            let portable = run(Kernel::Scalar);
+            let dispatched = run(Kernel::Fill);
+            assert_eq!(dispatched, portable, "dispatch: angle {angle}, row {j}");
+            #[cfg(target_arch = "x86_64")]
+            {
+                let sse2 = run(Kernel::Sse2);
+                assert_eq!(sse2, portable, "SSE2: angle {angle}, row {j}");
+                if std::arch::is_x86_feature_detected!("ssse3") {
+                    let ssse3 = run(Kernel::Ssse3);
+                    assert_eq!(ssse3, portable, "SSSE3: angle {angle}, row {j}");
+                }
+            }
             compared += plan.safe.len();
+            let mut tap = (x, y);
+            for _ in plan.safe.clone() {
+                let o = span.tap(tap.0, tap.1).0;
+                near_end += usize::from(o + span.stride + 3 + 8 > data.len());
+                tap = (tap.0 + span.step_x, tap.1 + span.step_y);
+            }
         }
-        assert!(compared > 100, "{compared}");
+    }
+    assert!(compared > 1000, "{compared}");
+    assert!(near_end > 0, "no column reached the end of the image");
+}
+
+/// Which kernel [`each_sink`] runs.
+#[derive(Clone, Copy)]
+enum Kernel {
+    Scalar,
+    Fill,
+    #[cfg(target_arch = "x86_64")]
+    Sse2,
+    #[cfg(target_arch = "x86_64")]
+    Ssse3,
+}
+
+/// A kernel call for each sink type (the sinks are generic, so one closure per type).
+enum Sinks<'f> {
+    Rgb8(&'f mut dyn FnMut(&mut Rgb8<'_>)),
+    Planar(&'f mut dyn FnMut(&mut PlanarF32<'_>)),
+    Nhwc(&'f mut dyn FnMut(&mut InterleavedF32<'_>)),
+}
+
+fn each_sink(
+    span: &Span<'_>,
+    cols: Range<usize>,
+    kernel: Kernel,
+    sinks: &mut dyn FnMut(Sinks<'_>),
+) {
+    fn call<S: RowSink>(span: &Span<'_>, cols: Range<usize>, kernel: Kernel, sink: &mut S) {
+        match kernel {
+            Kernel::Scalar => span.fill_scalar(cols, sink),
+            Kernel::Fill => span.fill(cols, sink),
+            // SAFETY: SSE2 is part of the x86_64 baseline.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Sse2 => unsafe { span.fill_sse2(cols, sink) },
+            // SAFETY: the caller checked that the CPU has SSSE3.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Ssse3 => unsafe { span.fill_ssse3(cols, sink) },
+        }
+    }
+    sinks(Sinks::Rgb8(&mut |sink| {
+        call(span, cols.clone(), kernel, sink)
+    }));
+    sinks(Sinks::Planar(&mut |sink| {
+        call(span, cols.clone(), kernel, sink)
+    }));
+    sinks(Sinks::Nhwc(&mut |sink| {
+        call(span, cols.clone(), kernel, sink)
+    }));
+}
+
+/// The division-free [`fixed_interval`] against the exact `i128` division formula, on
+/// random and extreme inputs.
+#[test]
+fn fixed_interval_equals_the_division_formula() {
+    fn by_division(x: i64, d: i64, lo: i64, hi: i64, n: i64) -> (i64, i64) {
+        let (x, d, lo, hi) = (x as i128, d as i128, lo as i128, hi as i128);
+        let ceil_div = |a: i128, b: i128| -(-a).div_euclid(b);
+        let (k0, k1) = if d == 0 {
+            if lo <= x && x <= hi {
+                (0, n as i128 - 1)
+            } else {
+                (1, 0)
+            }
+        } else if d > 0 {
+            (ceil_div(lo - x, d), (hi - x).div_euclid(d))
+        } else {
+            (ceil_div(x - hi, -d), (x - lo).div_euclid(-d))
+        };
+        let (k0, k1) = (k0.max(0), k1.min(n as i128 - 1));
+        if k0 > k1 {
+            (1, 0)
+        } else {
+            (k0 as i64, k1 as i64)
+        }
+    }
+    let mut state = 0x2545_f491_4f6c_dd1du64;
+    let mut next = move || {
+        state ^= state << 13;
+        state ^= state >> 7;
+        state ^= state << 17;
+        state
+    };
+    let extremes = [i64::MIN, i64::MIN / 2, -1, 0, 1, i64::MAX / 2, i64::MAX];
+    for case in 0..200_000u32 {
+        let pick = |r: u64, bits: u32| {
+            if r % 8 == 0 {
+                extremes[(r >> 3) as usize % extremes.len()]
+            } else {
+                (r as i64) >> (64 - bits)
+            }
+        };
+        // Mostly warp-like magnitudes (coordinates ~2^44, steps ~2^33), some anything.
+        let wide = case % 5 == 0;
+        let (cb, db) = if wide { (64, 64) } else { (46, 35) };
+        let x = pick(next(), cb);
+        let d = pick(next(), db);
+        let (a, b) = (pick(next(), cb), pick(next(), cb));
+        let (lo, hi) = (a.min(b), a.max(b));
+        let n = (next() % 700) as i64;
+        assert_eq!(
+            fixed_interval(x, d, lo, hi, n),
+            by_division(x, d, lo, hi, n),
+            "x {x}, d {d}, lo {lo}, hi {hi}, n {n}"
+        );
+        // Exactly on a boundary.
+        let k = (next() % 700) as i64;
+        if let Some(at) = d.checked_mul(k).and_then(|v| v.checked_add(x)) {
+            for (lo, hi) in [(at, at), (at, i64::MAX), (i64::MIN, at)] {
+                assert_eq!(
+                    fixed_interval(x, d, lo, hi, n),
+                    by_division(x, d, lo, hi, n),
+                    "boundary: x {x}, d {d}, lo {lo}, hi {hi}, n {n}"
+                );
+            }
+        }
     }
 }
