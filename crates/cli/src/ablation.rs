@@ -202,31 +202,6 @@ fn detect_session(
     } else {
         Frame::Original
     };
-    let mut per_frame = Vec::with_capacity(session.frames.len());
-    let mut output = FrameOutput::default();
-    let mut run = |pipeline: &mut dyn FnMut(
-        &ardet_core::ArFrame<'_>,
-        &mut FrameOutput,
-    ) -> ardet_core::Result<()>|
-     -> Result<()> {
-        for f in &session.frames {
-            let frame = f.ar_frame(&session.intrinsics)?;
-            pipeline(&frame, &mut output)
-                .with_context(|| format!("session {index}, frame {}", f.index))?;
-            per_frame.push(
-                output
-                    .detections
-                    .iter()
-                    .map(|d| Detection {
-                        bbox: d.bbox,
-                        label: d.label,
-                        p_l: d.p_l,
-                    })
-                    .collect(),
-            );
-        }
-        Ok(())
-    };
     match &setup.detector {
         DetectorChoice::Sim(params) => {
             let detector = SessionSimDetector {
@@ -236,10 +211,7 @@ fn detect_session(
                 upright,
                 seed: session.seed.unwrap_or(index as u64),
             };
-            let mut pipeline = Pipeline::new()
-                .with_orientation(orientation)
-                .with_detector(detector);
-            run(&mut |frame, out| pipeline.run_into(frame, out))?;
+            detections_per_frame(orientation, detector, session, index)
         }
         DetectorChoice::Onnx(model) => {
             if let Some(f) = session.frames.iter().find(|f| f.image.is_none()) {
@@ -252,13 +224,41 @@ fn detect_session(
                 .with_intra_threads(1)?
                 .commit_from_file(model)
                 .with_context(|| format!("loading {}", model.display()))?;
-            let mut pipeline = Pipeline::new()
-                .with_orientation(orientation)
-                .with_detector(detector);
-            run(&mut |frame, out| pipeline.run_into(frame, out))?;
+            detections_per_frame(orientation, detector, session, index)
         }
     }
-    Ok(per_frame)
+}
+
+/// Runs `detector` behind `orientation` on every frame of `session` and keeps its detections.
+fn detections_per_frame<D: Detector>(
+    orientation: Switch<GravityOrientation>,
+    detector: D,
+    session: &Session,
+    index: usize,
+) -> Result<Vec<Vec<Detection>>> {
+    let mut pipeline = Pipeline::new()
+        .with_orientation(orientation)
+        .with_detector(detector);
+    let mut output = FrameOutput::default();
+    session
+        .frames
+        .iter()
+        .map(|f| {
+            let frame = f.ar_frame(&session.intrinsics)?;
+            pipeline
+                .run_into(&frame, &mut output)
+                .with_context(|| format!("session {index}, frame {}", f.index))?;
+            Ok(output
+                .detections
+                .iter()
+                .map(|d| Detection {
+                    bbox: d.bbox,
+                    label: d.label,
+                    p_l: d.p_l,
+                })
+                .collect())
+        })
+        .collect()
 }
 
 /// Replays one session's cached detections, frame by frame.
