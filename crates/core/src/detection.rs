@@ -22,8 +22,22 @@ pub struct Detection {
 }
 
 impl Detection {
+    /// Whether [`Detection::validate`] would pass; allocates nothing (the pipeline checks every
+    /// detection of every frame).
+    #[inline]
+    pub fn is_valid(&self) -> bool {
+        let b = &self.bbox;
+        [b.x0, b.y0, b.x1, b.y1].iter().all(|v| v.is_finite())
+            && b.x0 <= b.x1
+            && b.y0 <= b.y1
+            && (0.0..=1.0).contains(&self.p_l)
+    }
+
     /// Checks the box and that `p_l ∈ [0, 1]`, naming `field` in the error.
     pub fn validate(&self, field: &str) -> Result<()> {
+        if self.is_valid() {
+            return Ok(());
+        }
         self.bbox.validate(&format!("{field}.bbox"))?;
         if !(0.0..=1.0).contains(&self.p_l) {
             return Err(Error::NotAProbability {

@@ -204,9 +204,11 @@ where
             &DetectContext::new(frame, &upright),
             &mut scratch.detections,
         )?;
-        for (i, d) in scratch.detections.iter().enumerate() {
-            d.validate(&format!("detections[{i}]"))
-                .map_err(|e| Error::stage(StageKind::Detector, e))?;
+        // The field name is only formatted for an invalid detection: no allocation per frame.
+        if let Some(i) = scratch.detections.iter().position(|d| !d.is_valid())
+            && let Err(e) = scratch.detections[i].validate(&format!("detections[{i}]"))
+        {
+            return Err(Error::stage(StageKind::Detector, e));
         }
 
         scratch.assessments.clear();
