@@ -37,6 +37,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod conformance;
 pub mod paper;
 
 pub use ardet_core as core;
