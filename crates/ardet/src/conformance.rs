@@ -136,14 +136,14 @@ fn check_upright(frame: &ArFrame<'_>, up: &UprightView) -> Result<(), String> {
         frame.world_from_camera.rotation.inverse() * up.world_from_camera.rotation;
     let expected = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -up.roll_rad);
     let off = camera_from_virtual.angle_to(&expected);
-    if !(off < 1e-9) {
+    if off.is_nan() || off >= 1e-9 {
         return Err(format!(
             "the virtual camera is not the original rolled by roll_rad about z (off by {off} rad)"
         ));
     }
     let round_trip = up.original_from_upright.matrix() * up.upright_from_original.matrix();
     let error = (round_trip - ardet_core::nalgebra::Matrix3::identity()).norm();
-    if !(error < 1e-9) {
+    if error.is_nan() || error >= 1e-9 {
         return Err(format!(
             "original_from_upright · upright_from_original is off identity by {error}"
         ));
@@ -161,7 +161,7 @@ fn check_upright(frame: &ArFrame<'_>, up: &UprightView) -> Result<(), String> {
         };
         let mapped = up.upright_from_original.transform_point(&original);
         let miss = (mapped - virtual_px).norm();
-        if !(miss < 1e-6) {
+        if miss.is_nan() || miss >= 1e-6 {
             return Err(format!(
                 "A maps a pixel {miss} px away from the virtual camera's projection"
             ));
