@@ -80,10 +80,155 @@ pub fn median_in_place(values: &mut [f64]) -> Option<f64> {
     Some(0.5 * (lower + upper))
 }
 
+/// The key of `x` in `f64::total_cmp`'s order: `total_key(a) < total_key(b)` exactly when
+/// `a.total_cmp(&b)` is `Less`. An involution on the bits: [`from_total_key`] undoes it.
+#[inline]
+fn total_key(x: f64) -> i64 {
+    let bits = x.to_bits() as i64;
+    // Negative values (sign bit set): flip the magnitude bits, so that larger magnitudes
+    // order lower; positive values keep their bits (the same transform as `total_cmp`).
+    bits ^ (((bits >> 63) as u64) >> 1) as i64
+}
+
+/// The value whose [`total_key`] is `key`.
+#[inline]
+fn from_total_key(key: i64) -> f64 {
+    f64::from_bits((key ^ (((key >> 63) as u64) >> 1) as i64) as u64)
+}
+
+/// At most this many keys, [`select_key_pair`] hands over to the standard library's selection
+/// (measured: 12 to 24 are equally fast on the scale benchmark).
+const SMALL_SELECT: usize = 24;
+
+/// The median of `a`, `b`, `c`.
+#[inline]
+fn median_of_3(a: i64, b: i64, c: i64) -> i64 {
+    a.max(b).min(a.min(b).max(c))
+}
+
+/// Partitions `keys` into `dst` (of the same length) around `pivot`: the keys `< pivot` to the
+/// front, in order, the others to the back; returns how many are `< pivot`.
+///
+/// Out of place, and without a branch on the data: each key is written at both cursors and
+/// only the cursor of its side moves. Unlike an in-place partition, no store feeds a later
+/// load, so consecutive keys do not wait on each other.
+#[inline]
+fn partition_into(keys: impl ExactSizeIterator<Item = i64>, dst: &mut [i64], pivot: i64) -> usize {
+    let n = dst.len();
+    assert_eq!(keys.len(), n, "partition_into: lengths differ");
+    // Before the `j`-th key (from 0), `lower` keys went to the front and `j − lower` to the
+    // back, whose next free slot is `upper_slot = n − 1 − (j − lower)`: so
+    // `lower ≤ upper_slot ≤ n − 1`, both cursors index `dst`. Only after the last key can
+    // `upper_slot` wrap below 0, and it is not used then.
+    let (mut lower, mut upper_slot) = (0usize, n.wrapping_sub(1));
+    for key in keys {
+        debug_assert!(lower <= upper_slot && upper_slot < n);
+        // SAFETY: `lower ≤ upper_slot < n = dst.len()` (above), for each of the `n` keys the
+        // iterator yields (`ExactSizeIterator`, checked against `n`). Measured: with the two
+        // bounds checks the scale benchmark's frame (10 boxes, 1,000 points) took 13.3 µs
+        // instead of 11.9 µs.
+        unsafe {
+            *dst.get_unchecked_mut(lower) = key;
+            *dst.get_unchecked_mut(upper_slot) = key;
+        }
+        let less = key < pivot;
+        lower += less as usize;
+        upper_slot = upper_slot.wrapping_sub(!less as usize);
+    }
+    lower
+}
+
+/// The `k`-th smallest (from 0) of `keys` and, if `with_lower` and `k ≥ 1`, the `(k − 1)`-th
+/// (else a copy of the `k`-th); clobbers `keys` and `scratch` (at least as long).
+///
+/// A quickselect partitioning out of place ([`partition_into`]), from `keys` to `scratch` and
+/// back in turn, around the median of the first, middle and last keys (under 40 keys), else
+/// the median of three such medians of nine keys spread over the range (Tukey's ninther,
+/// measured 0.4 µs faster per frame on the scale benchmark). Short ranges, and the
+/// rare range whose pivot is its minimum (nothing is `<` it), go to `select_nth_unstable`.
+/// The `(k − 1)`-th is the largest key below the `k`-th in the last range, or else the
+/// largest of the last lower part set aside (still intact: later partitions only write the
+/// ranges above it).
+#[inline(always)]
+fn select_key_pair(
+    keys: &mut [i64],
+    scratch: &mut [i64],
+    k: usize,
+    with_lower: bool,
+) -> (i64, i64) {
+    let n = keys.len();
+    let (mut src, mut dst) = (keys, &mut scratch[..n]);
+    let mut k = k;
+    let mut set_aside: &[i64] = &[];
+    loop {
+        let n = src.len();
+        let pivot = if n >= 40 {
+            let e = n / 8;
+            median_of_3(
+                median_of_3(src[0], src[e], src[2 * e]),
+                median_of_3(src[3 * e], src[n / 2], src[5 * e]),
+                median_of_3(src[6 * e], src[7 * e], src[n - 1]),
+            )
+        } else {
+            median_of_3(src[0], src[n / 2], src[n - 1])
+        };
+        let lower = if n <= SMALL_SELECT {
+            0
+        } else {
+            partition_into(src.iter().copied(), dst, pivot)
+        };
+        if lower == 0 {
+            // A short range, or the pivot is the minimum: `src` is intact (only `dst` was
+            // written).
+            let (below, &mut kth, _) = src.select_nth_unstable(k);
+            if !with_lower {
+                return (kth, kth);
+            }
+            let below_max = below.iter().chain(set_aside).copied().max().unwrap_or(kth);
+            return (kth, below_max);
+        }
+        let (dst_lower, dst_upper) = dst.split_at_mut(lower);
+        let (src_lower, src_upper) = src.split_at_mut(lower);
+        if k < lower {
+            (src, dst) = (dst_lower, src_lower);
+        } else {
+            k -= lower;
+            set_aside = dst_lower;
+            (src, dst) = (dst_upper, src_upper);
+        }
+    }
+}
+
+/// The median of `values` (not reordered), as [`median_in_place`] computes it, using the
+/// scratch buffers `keys` and `scratch` (grown to `values.len()`, never shrunk). It selects
+/// integer [`total_key`]s, in `f64::total_cmp`'s order: the same median bit for bit, faster.
+#[inline(always)]
+fn median_by_keys(values: &[f64], keys: &mut Vec<i64>, scratch: &mut Vec<i64>) -> Option<f64> {
+    let n = values.len();
+    if n == 0 {
+        return None;
+    }
+    for buf in [&mut *keys, &mut *scratch] {
+        if buf.len() < n {
+            buf.resize(n, 0);
+        }
+    }
+    let (keys, scratch) = (&mut keys[..n], &mut scratch[..n]);
+    for (key, &x) in keys.iter_mut().zip(values) {
+        *key = total_key(x);
+    }
+    let (upper, lower) = select_key_pair(keys, scratch, n / 2, n % 2 == 0);
+    Some(if n % 2 == 1 {
+        from_total_key(upper)
+    } else {
+        0.5 * (from_total_key(lower) + from_total_key(upper))
+    })
+}
+
 /// The component-wise median of `points` (DESIGN §5.2's `loc`), `None` when empty.
 ///
-/// Allocates one scratch buffer; [`PaperScaleFilter`] uses [`median_in_place`] on buffers it
-/// keeps instead.
+/// Allocates one scratch buffer; [`PaperScaleFilter`] computes the same median (bit for bit)
+/// in buffers it keeps instead.
 ///
 /// ```
 /// use ardet_scale::median_point;
@@ -193,10 +338,15 @@ impl ScaleFilterConfig {
 ///   untouched. A missing label is [`ScaleError::NotInDatabase`] wrapped as
 ///   `ardet_core::Error::Stage { stage: ScaleFilter, .. }`.
 ///
-/// Cost: one projection of every point per frame, bucketed by a counting sort into a 16 x 16
-/// grid of image cells; per box, a branch-free scan of the points in the cells it overlaps
-/// (not of the whole frame) and three O(n) selections for the median. Every buffer is kept in
-/// the filter, so nothing is allocated per frame once the largest frame has been seen.
+/// Cost: one projection of every point per frame, bucketed by a counting sort (of point
+/// indices) into a 16 x 16 grid of image cells; per box, a branch-free scan of the points in
+/// the cells it overlaps (not of the whole frame) and three O(n) selections for the median,
+/// on integer keys that order like `f64::total_cmp` (so the median is [`median_in_place`]'s,
+/// bit for bit), by an out-of-place quickselect. On x86-64 CPUs with AVX2 (detected at run
+/// time) the projection and the per-box work run in an AVX2 build of the same code, without
+/// FMA, so the results do not depend on the CPU. Every buffer is kept in the filter, so
+/// nothing is allocated per frame once the largest frame has been seen. About 10.5 µs for
+/// 10 boxes and 1,000 points on the development machine (`bench_scale`).
 #[derive(Clone)]
 pub struct PaperScaleFilter {
     db: ScaleDb,
@@ -205,6 +355,10 @@ pub struct PaperScaleFilter {
     points: ProjectedPoints,
     /// Per-box selection: camera-frame coordinates of the points inside the box.
     selected: [Vec<f64>; 3],
+    /// One axis of the selection as [`total_key`]s, for the median.
+    keys: Vec<i64>,
+    /// Scratch of the median's selection.
+    scratch: Vec<i64>,
 }
 
 impl fmt::Debug for PaperScaleFilter {
@@ -225,6 +379,8 @@ impl Default for PaperScaleFilter {
             config: ScaleFilterConfig::default(),
             points: ProjectedPoints::default(),
             selected: Default::default(),
+            keys: Vec::new(),
+            scratch: Vec::new(),
         }
     }
 }
@@ -251,16 +407,18 @@ impl PaperScaleFilter {
     }
 
     /// Geometry of one box from the current frame's projections (`None` under `min_points`).
+    #[inline(always)]
     fn measure(&mut self, bbox: &BBox, upright: &UprightView) -> Option<Geometry> {
         let count = self.points.select_in_box(bbox, &mut self.selected);
-        let [sx, sy, sz] = &mut self.selected;
         if count < self.config.min_points.max(1) {
             return None;
         }
+        let (keys, scratch) = (&mut self.keys, &mut self.scratch);
+        let [sx, sy, sz] = &self.selected;
         let median_in_camera = Point3::new(
-            median_in_place(&mut sx[..count])?,
-            median_in_place(&mut sy[..count])?,
-            median_in_place(&mut sz[..count])?,
+            median_by_keys(&sx[..count], keys, scratch)?,
+            median_by_keys(&sy[..count], keys, scratch)?,
+            median_by_keys(&sz[..count], keys, scratch)?,
         );
         let distance_m = median_in_camera.coords.norm();
         Some(Geometry {
@@ -297,9 +455,47 @@ impl ScaleFilter for PaperScaleFilter {
                 axis.resize(n, 0.0);
             }
         }
+        for buf in [&mut self.keys, &mut self.scratch] {
+            if buf.len() < n {
+                buf.resize(n, 0);
+            }
+        }
         out.reserve(detections.len());
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (detected just above), all `measure_all_avx2` requires.
+            return unsafe { self.measure_all_avx2(detections, ctx.upright, out) };
+        }
+        self.measure_all(detections, ctx.upright, out)
+    }
+}
+
+impl PaperScaleFilter {
+    /// [`Self::measure_all`] compiled for AVX2 (wider integer and float vectors; no FMA, so
+    /// the results are bit for bit those of [`Self::measure_all`]). Measured: 0.4 µs of the
+    /// scale benchmark's 10.8 µs (10 boxes, 1,000 points).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn measure_all_avx2(
+        &mut self,
+        detections: &[Detection],
+        upright: &UprightView,
+        out: &mut Vec<ScaleAssessment>,
+    ) -> ardet_core::Result<()> {
+        self.measure_all(detections, upright, out)
+    }
+
+    /// Geometry and `p_scale` of every detection, appended to `out`, once the frame's points
+    /// are projected and the buffers grown.
+    #[inline(always)]
+    fn measure_all(
+        &mut self,
+        detections: &[Detection],
+        upright: &UprightView,
+        out: &mut Vec<ScaleAssessment>,
+    ) -> ardet_core::Result<()> {
         for d in detections {
-            let geometry = self.measure(&d.bbox, ctx.upright);
+            let geometry = self.measure(&d.bbox, upright);
             let p = match (&geometry, self.config.apply_penalty) {
                 (Some(g), true) => {
                     let range = self

@@ -1,7 +1,7 @@
 //! One frame's points projected into the virtual camera and bucketed by image cell, so that a
 //! box only tests the points of the cells it overlaps instead of every point of the frame.
 
-use ardet_core::nalgebra::Point3;
+use ardet_core::nalgebra::{Matrix3, Point3, Vector3};
 use ardet_core::{BBox, UprightView};
 
 /// Cells per image axis: 16 x 16 cells of 40 x 30 px on a 640x480 canvas.
@@ -11,36 +11,57 @@ const CELLS: usize = GRID * GRID;
 /// cells.
 const DUMP: usize = CELLS;
 
-/// Points of one frame, projected once. Structure of arrays, bucketed by cell: the points of
-/// cell `i` (row-major, `i = row · GRID + col`) are at `cell_start[i]..cell_start[i + 1]`, and
-/// the first `len` entries are the points kept.
+/// Points of one frame, projected once, in input order (structure of arrays), with an index
+/// bucketed by cell: the points of cell `i` (row-major, `i = row · GRID + col`) are
+/// `order[cell_start[i]..cell_start[i + 1]]`, and the first `len` entries of `order` are the
+/// points kept.
 ///
 /// Points that project outside the canvas are kept in the nearest border cell (boxes are not
 /// clipped to the canvas either), so the cell range of a box always holds every point inside
-/// it: the cell index `clamp(trunc(u / cell_w))` is monotone in `u`.
+/// it: the cell index ([`cell_of`]) is monotone in `u` and `v`.
+///
+/// Indices and counts are `u32`: a frame holds fewer than 2^32 points (96 GiB of them).
 #[derive(Debug, Clone)]
 pub(crate) struct ProjectedPoints {
-    /// Projection order (staging for the bucket sort).
-    staged_u: Vec<f64>,
-    staged_v: Vec<f64>,
-    staged_in_camera: [Vec<f64>; 3],
-    staged_cell: Vec<u16>,
-    /// Bucketed by cell.
+    /// Per point, in input order: pixel coordinates and camera-frame coordinates.
     u: Vec<f64>,
     v: Vec<f64>,
     in_camera: [Vec<f64>; 3],
-    cell_start: [usize; CELLS + 1],
+    /// Per point, in input order: its cell, or [`DUMP`] when dropped.
+    cell: Vec<u16>,
+    /// Point indices sorted by cell (a counting sort moves one `u32` per point, not the
+    /// points' five coordinates).
+    order: Vec<u32>,
+    cell_start: [u32; CELLS + 1],
     cells_per_px: [f64; 2],
     /// Points kept this frame (the buffers may be longer: they only grow).
     len: usize,
 }
 
-/// The cell column (or row) of pixel coordinate `x`, clamped to the grid.
+/// The cell column (or row) of pixel coordinate `x`: `x · cells_per_px` clamped to
+/// `[0, GRID − 1]` and rounded to the nearest integer, so the border cells are half as wide
+/// as the others (a NaN lands in cell 0).
+///
+/// Every step is monotone in `x`, which is all the selection needs: a point inside a box lies
+/// in the cell range of the box's corners. Branch-free arithmetic (the rounding adds 2^52,
+/// whose unit in the last place is 1), so that the loop computing every point's cell is
+/// vectorized.
 #[inline]
 fn cell_of(x: f64, cells_per_px: f64) -> usize {
-    // `as i32` truncates and saturates (NaN → 0); the clamp keeps off-canvas coordinates in
-    // the border cells. Both steps are monotone in `x`.
-    ((x * cells_per_px) as i32).clamp(0, GRID as i32 - 1) as usize
+    const ROUND: f64 = 4_503_599_627_370_496.0; // 2^52
+    // `max` returns 0 for a NaN `x`.
+    let clamped = (x * cells_per_px).max(0.0).min((GRID - 1) as f64);
+    ((clamped + ROUND).to_bits() & (GRID as u64 - 1)) as usize
+}
+
+/// What [`ProjectedPoints::project`] needs of the virtual camera.
+struct Camera {
+    rotation: Matrix3<f64>,
+    translation: Vector3<f64>,
+    focal: [f64; 2],
+    principal: [f64; 2],
+    cells_per_px: [f64; 2],
+    z_min_m: f64,
 }
 
 /// Grows `buf` to at least `n` elements; never shrinks it.
@@ -53,13 +74,11 @@ fn grow<T: Copy>(buf: &mut Vec<T>, n: usize, fill: T) {
 impl Default for ProjectedPoints {
     fn default() -> Self {
         ProjectedPoints {
-            staged_u: Vec::new(),
-            staged_v: Vec::new(),
-            staged_in_camera: Default::default(),
-            staged_cell: Vec::new(),
             u: Vec::new(),
             v: Vec::new(),
             in_camera: Default::default(),
+            cell: Vec::new(),
+            order: Vec::new(),
             cell_start: [0; CELLS + 1],
             cells_per_px: [0.0; 2],
             len: 0,
@@ -89,9 +108,9 @@ impl ProjectedPoints {
     /// intrinsics `K'`), keeping points with a finite depth `z > z_min_m`, and buckets them by
     /// cell.
     ///
-    /// Three simple passes (measured faster than one fused, compacting pass): project every
-    /// point; give each its cell, or the dump bucket past the last cell when it is dropped;
-    /// counting-sort into cell order.
+    /// Simple passes (each vectorized or branch-free): project every point; give each its cell,
+    /// or the dump bucket past the last cell when it is dropped; count per cell;
+    /// counting-sort the point indices into cell order.
     pub(crate) fn project(
         &mut self,
         points_in_world: &[Point3<f64>],
@@ -99,88 +118,109 @@ impl ProjectedPoints {
         z_min_m: f64,
     ) {
         let camera_from_world = upright.world_from_camera.inverse();
-        let r = camera_from_world.rotation.to_rotation_matrix().into_inner();
-        let t = camera_from_world.translation.vector;
         let k = &upright.intrinsics;
-        let cells_per_px = [GRID as f64 / k.width as f64, GRID as f64 / k.height as f64];
-        self.cells_per_px = cells_per_px;
+        let camera = Camera {
+            rotation: camera_from_world.rotation.to_rotation_matrix().into_inner(),
+            translation: camera_from_world.translation.vector,
+            focal: [k.fx, k.fy],
+            principal: [k.cx, k.cy],
+            cells_per_px: [GRID as f64 / k.width as f64, GRID as f64 / k.height as f64],
+            z_min_m,
+        };
+        self.cells_per_px = camera.cells_per_px;
 
         // Buffers only ever grow: no allocation (nor clearing) once the largest frame is seen.
-        // Local slices, so that the loops do not reload the buffers through `self`.
         let n_in = points_in_world.len();
-        grow(&mut self.staged_cell, n_in, 0);
-        for buf in [
-            &mut self.staged_u,
-            &mut self.staged_v,
-            &mut self.u,
-            &mut self.v,
-        ]
-        .into_iter()
-        .chain(self.staged_in_camera.iter_mut())
-        .chain(self.in_camera.iter_mut())
+        grow(&mut self.cell, n_in, 0);
+        grow(&mut self.order, n_in, 0);
+        for buf in [&mut self.u, &mut self.v]
+            .into_iter()
+            .chain(self.in_camera.iter_mut())
         {
             grow(buf, n_in, 0.0);
         }
-        let [sx, sy, sz] = &mut self.staged_in_camera;
-        let (sx, sy, sz) = (&mut sx[..n_in], &mut sy[..n_in], &mut sz[..n_in]);
-        let (su, sv) = (&mut self.staged_u[..n_in], &mut self.staged_v[..n_in]);
-        let scell = &mut self.staged_cell[..n_in];
-
-        for (i, p) in points_in_world.iter().enumerate() {
-            let pc = r * p.coords + t;
-            let inv_z = 1.0 / pc.z;
-            su[i] = k.fx * pc.x * inv_z + k.cx;
-            sv[i] = k.fy * pc.y * inv_z + k.cy;
-            sx[i] = pc.x;
-            sy[i] = pc.y;
-            sz[i] = pc.z;
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx2") {
+            // SAFETY: the CPU has AVX2 (detected just above), all `stage_avx2` requires.
+            // Measured: 1 µs of the scale benchmark's 11.8 µs (10 boxes, 1,000 points).
+            unsafe { self.stage_avx2(points_in_world, &camera) };
+        } else {
+            self.stage(points_in_world, &camera);
         }
+        #[cfg(not(target_arch = "x86_64"))]
+        self.stage(points_in_world, &camera);
 
-        let mut counts = [0usize; CELLS + 1];
-        for i in 0..n_in {
-            let (u, v, z) = (su[i], sv[i], sz[i]);
-            // `z > z_min` is false for NaN. A point kept with a non-finite `u` or `v` is never
-            // selected (`select_in_box` only accepts finite boxes, and NaN compares false), and
-            // a finite `u`, `v`, `z` imply a finite `x`, `y`: no NaN or infinity ever reaches a
-            // median.
-            let keep = (z > z_min_m) & (z < f64::INFINITY);
-            let cell = if keep {
-                cell_of(v, cells_per_px[1]) * GRID + cell_of(u, cells_per_px[0])
-            } else {
-                DUMP
-            };
-            scell[i] = cell as u16;
-            counts[cell] += 1;
+        let cells = &self.cell[..n_in];
+        // Pass 3: count per cell.
+        let mut counts = [0u32; CELLS + 1];
+        for &cell in cells {
+            counts[cell as usize] += 1;
         }
-        self.len = n_in - counts[DUMP];
+        self.len = n_in - counts[DUMP] as usize;
 
-        // Counting sort by cell; `cursor` is where the next point of each cell goes. The
+        // Counting sort by cell; `cursor` is where the next index of each cell goes. The
         // dropped points land after `len`, where no cell range reaches.
-        let mut cursor = [0usize; CELLS + 1];
+        let mut cursor = [0u32; CELLS + 1];
         let mut start = 0;
         for (cell, &count) in counts.iter().enumerate() {
             self.cell_start[cell] = start;
             cursor[cell] = start;
             start += count;
         }
-        let [dx, dy, dz] = &mut self.in_camera;
-        let (dx, dy, dz) = (&mut dx[..n_in], &mut dy[..n_in], &mut dz[..n_in]);
-        let (du, dv) = (&mut self.u[..n_in], &mut self.v[..n_in]);
-        for i in 0..n_in {
-            let slot = &mut cursor[scell[i] as usize];
-            let j = *slot;
+        let order = &mut self.order[..n_in];
+        for (i, &cell) in cells.iter().enumerate() {
+            let slot = &mut cursor[cell as usize];
+            order[*slot as usize] = i as u32;
             *slot += 1;
-            du[j] = su[i];
-            dv[j] = sv[i];
-            dx[j] = sx[i];
-            dy[j] = sy[i];
-            dz[j] = sz[i];
+        }
+    }
+
+    /// [`Self::stage`] compiled for AVX2 (four `f64` per vector instead of two; no FMA, so the
+    /// results are bit for bit those of [`Self::stage`]).
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2")]
+    fn stage_avx2(&mut self, points_in_world: &[Point3<f64>], camera: &Camera) {
+        self.stage(points_in_world, camera);
+    }
+
+    /// Passes 1 and 2 of [`Self::project`], vectorized: project every point (into the first
+    /// `points_in_world.len()` elements of the per-point buffers), then give each its cell, or
+    /// the dump bucket when it is dropped.
+    #[inline(always)]
+    fn stage(&mut self, points_in_world: &[Point3<f64>], camera: &Camera) {
+        let n_in = points_in_world.len();
+        // Local slices, so that the loops do not reload the buffers through `self`.
+        let [xs, ys, zs] = &mut self.in_camera;
+        let (xs, ys, zs) = (&mut xs[..n_in], &mut ys[..n_in], &mut zs[..n_in]);
+        let (us, vs) = (&mut self.u[..n_in], &mut self.v[..n_in]);
+        let cells = &mut self.cell[..n_in];
+        let (r, t) = (&camera.rotation, &camera.translation);
+        let ([fx, fy], [cx, cy]) = (camera.focal, camera.principal);
+        for (i, p) in points_in_world.iter().enumerate() {
+            let pc = r * p.coords + t;
+            let inv_z = 1.0 / pc.z;
+            us[i] = fx * pc.x * inv_z + cx;
+            vs[i] = fy * pc.y * inv_z + cy;
+            xs[i] = pc.x;
+            ys[i] = pc.y;
+            zs[i] = pc.z;
+        }
+        let [per_col, per_row] = camera.cells_per_px;
+        for (((cell, &u), &v), &z) in cells.iter_mut().zip(&*us).zip(&*vs).zip(&*zs) {
+            // `z > z_min` is false for NaN. A point kept with a non-finite `u` or `v` is never
+            // selected (`select_in_box` only accepts finite boxes, and NaN compares false), and
+            // a finite `u`, `v`, `z` imply a finite `x`, `y`: no NaN or infinity ever reaches a
+            // median.
+            let keep = (z > camera.z_min_m) & (z < f64::INFINITY);
+            let in_grid = cell_of(v, per_row) * GRID + cell_of(u, per_col);
+            *cell = if keep { in_grid } else { DUMP } as u16;
         }
     }
 
     /// Writes the camera-frame coordinates of the points whose projection lies inside `bbox`
     /// (borders included) to the front of `out` (each at least [`Self::len`] long) and returns
-    /// how many there are. A box with a non-finite corner selects nothing.
+    /// how many there are, in cell order. A box with a non-finite corner selects nothing.
+    #[inline(always)]
     pub(crate) fn select_in_box(&self, bbox: &BBox, out: &mut [Vec<f64>; 3]) -> usize {
         let (x0, y0, x1, y1) = (bbox.x0, bbox.y0, bbox.x1, bbox.y1);
         if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
@@ -192,24 +232,30 @@ impl ProjectedPoints {
         if col0 > col1 || row0 > row1 {
             return 0;
         }
-        let [ox, oy, oz] = out;
+        // Slices of one length each, so that one bounds check per point covers the five
+        // loads and one the three stores.
+        let n_in = self.cell.len().min(self.order.len());
         let [cx, cy, cz] = &self.in_camera;
-        // `cell_start` holds offsets into the first `len` elements only.
+        let (us, vs) = (&self.u[..n_in], &self.v[..n_in]);
+        let (cx, cy, cz) = (&cx[..n_in], &cy[..n_in], &cz[..n_in]);
+        let [ox, oy, oz] = out;
+        let n_out = self.len.min(ox.len()).min(oy.len()).min(oz.len());
+        let (ox, oy, oz) = (&mut ox[..n_out], &mut oy[..n_out], &mut oz[..n_out]);
+        // `cell_start` holds offsets into the first `len` elements of `order` only.
         let mut count = 0usize;
         for row in row0..=row1 {
             // The cells col0..=col1 of one row are contiguous.
-            let from = self.cell_start[row * GRID + col0];
-            let to = self.cell_start[row * GRID + col1 + 1];
-            let (us, vs) = (&self.u[from..to], &self.v[from..to]);
-            let (xs, ys, zs) = (&cx[from..to], &cy[from..to], &cz[from..to]);
+            let from = self.cell_start[row * GRID + col0] as usize;
+            let to = self.cell_start[row * GRID + col1 + 1] as usize;
             // Branch-free compaction: write every point at `count`, advance only when it
             // is inside. `count` never exceeds the number of points visited (≤ `len`).
-            for i in 0..us.len() {
+            for &i in &self.order[from..to] {
+                let i = i as usize;
                 let (u, v) = (us[i], vs[i]);
                 let inside = (u >= x0) & (u <= x1) & (v >= y0) & (v <= y1);
-                ox[count] = xs[i];
-                oy[count] = ys[i];
-                oz[count] = zs[i];
+                ox[count] = cx[i];
+                oy[count] = cy[i];
+                oz[count] = cz[i];
                 count += inside as usize;
             }
         }
@@ -335,5 +381,60 @@ mod tests {
             y1: 480.0,
         };
         assert_eq!(grid.select_in_box(&all, &mut out), 2);
+    }
+
+    /// The AVX2 build of the projection passes gives exactly the portable build's buffers.
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn avx2_and_portable_staging_agree_bit_for_bit() {
+        if !std::arch::is_x86_feature_detected!("avx2") {
+            // Nothing to compare on this CPU: `project` only takes the portable path.
+            return;
+        }
+        let k = Intrinsics::new(480.0, 500.0, 300.0, 250.0, 640, 480).unwrap();
+        let pose = Isometry3::from_parts(
+            Translation3::new(0.3, -0.2, 0.1),
+            UnitQuaternion::from_euler_angles(0.1, 0.7, 0.05),
+        );
+        let world: Vec<_> = (0..333)
+            .map(|i| {
+                let t = i as f64;
+                pose * Point3::new((t * 0.3).sin() * 3.0, (t * 0.17).cos() * 2.0, t % 7.0 - 1.0)
+            })
+            .collect();
+        let frame = ArFrame::new(k, pose, Gravity::arcore_world()).with_points(&world);
+        let upright = UprightView::identity(&frame);
+        let mut portable = ProjectedPoints::default();
+        portable.project(&world, &upright, 0.05); // grows the buffers, sets the camera
+        let camera_from_world = pose.inverse();
+        let camera = Camera {
+            rotation: camera_from_world.rotation.to_rotation_matrix().into_inner(),
+            translation: camera_from_world.translation.vector,
+            focal: [k.fx, k.fy],
+            principal: [k.cx, k.cy],
+            cells_per_px: portable.cells_per_px,
+            z_min_m: 0.05,
+        };
+        let mut wide = portable.clone();
+        portable.stage(&world, &camera);
+        // SAFETY: AVX2 is detected above.
+        unsafe { wide.stage_avx2(&world, &camera) };
+        let bits = |p: &ProjectedPoints| {
+            let mut all: Vec<u64> = [
+                &p.u,
+                &p.v,
+                &p.in_camera[0],
+                &p.in_camera[1],
+                &p.in_camera[2],
+            ]
+            .iter()
+            .flat_map(|b| b.iter().map(|x| x.to_bits()))
+            .collect();
+            all.extend(p.cell.iter().map(|&c| c as u64));
+            all
+        };
+        assert_eq!(bits(&portable), bits(&wide));
+        assert!(portable.cell.iter().any(|&c| c as usize == DUMP));
+        assert!(portable.cell.iter().any(|&c| (c as usize) < CELLS));
     }
 }

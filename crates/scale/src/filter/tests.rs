@@ -526,3 +526,125 @@ fn config_deserializes_with_defaults_and_rejects_unknown_fields() {
     );
     assert!(toml::from_str::<ScaleFilterConfig>("penalti = 0.4\n").is_err());
 }
+
+/// Values drawn from a few, so that duplicates (and both zeros) are common, or from a range.
+fn median_inputs() -> impl proptest::strategy::Strategy<Value = Vec<f64>> {
+    use proptest::prelude::*;
+    let few = prop::sample::select(vec![-2.5, -1.0, -0.0, 0.0, 0.25, 1.0, 3.0, 1e300, -1e-300]);
+    let any = -1e3..1e3f64;
+    prop_oneof![
+        prop::collection::vec(few.clone(), 0..200),
+        prop::collection::vec(any.clone(), 0..400),
+        prop::collection::vec(prop_oneof![few.boxed(), any.boxed()], 0..300),
+    ]
+}
+
+proptest::proptest! {
+    /// The filter's median (integer keys, out-of-place quickselect) is `median_in_place`'s bit
+    /// for bit, for every count (short and long ranges, odd and even), with many duplicates
+    /// and both zeros; the buffers are reused as the filter does.
+    #[test]
+    fn median_by_keys_is_median_in_place_bit_for_bit(values in median_inputs()) {
+        let (mut keys, mut scratch) = (vec![7i64; 3], Vec::new());
+        let got = median_by_keys(&values, &mut keys, &mut scratch);
+        let want = median_in_place(&mut values.clone());
+        proptest::prop_assert_eq!(got.map(f64::to_bits), want.map(f64::to_bits));
+    }
+
+    /// `select_key_pair` gives the k-th and (k − 1)-th keys of a sort, for every k.
+    #[test]
+    fn select_key_pair_matches_a_sort(
+        keys in proptest::collection::vec(-50i64..50, 1..150),
+        k_frac in 0.0..1.0f64,
+    ) {
+        let mut sorted = keys.clone();
+        sorted.sort_unstable();
+        let k = ((keys.len() as f64 * k_frac) as usize).min(keys.len() - 1);
+        let mut scratch = vec![0; keys.len()];
+        let (kth, below) = select_key_pair(&mut keys.clone(), &mut scratch, k, true);
+        proptest::prop_assert_eq!(kth, sorted[k]);
+        proptest::prop_assert_eq!(below, sorted[k.saturating_sub(1)]);
+        let (kth, same) = select_key_pair(&mut keys.clone(), &mut scratch, k, false);
+        proptest::prop_assert_eq!((kth, same), (sorted[k], sorted[k]));
+    }
+}
+
+#[test]
+fn total_keys_order_like_total_cmp_and_round_trip() {
+    let values = [
+        f64::NEG_INFINITY,
+        -1e300,
+        -1.0,
+        -1e-310,
+        -0.0,
+        0.0,
+        1e-310,
+        1.0,
+        1e300,
+        f64::INFINITY,
+    ];
+    for a in values {
+        assert_eq!(from_total_key(total_key(a)).to_bits(), a.to_bits());
+        for b in values {
+            assert_eq!(
+                total_key(a).cmp(&total_key(b)),
+                a.total_cmp(&b),
+                "{a} vs {b}"
+            );
+        }
+    }
+}
+
+#[test]
+fn partition_into_splits_around_the_pivot_in_order() {
+    let keys = [5i64, 1, 9, 3, 5, 7, 2];
+    let mut dst = [0i64; 7];
+    let lower = partition_into(keys.iter().copied(), &mut dst, 5);
+    assert_eq!(lower, 3);
+    // `< 5` in order at the front; `≥ 5` from the back, last seen first.
+    assert_eq!(dst, [1, 3, 2, 7, 5, 9, 5]);
+    let mut none = [0i64; 0];
+    assert_eq!(partition_into(std::iter::empty(), &mut none, 0), 0);
+}
+
+/// The AVX2 build of the per-box work gives exactly the portable build's results.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn avx2_and_portable_paths_agree_bit_for_bit() {
+    if !std::arch::is_x86_feature_detected!("avx2") {
+        // Nothing to compare on this CPU: the portable path is the only one `assess` takes,
+        // and every other test covers it.
+        return;
+    }
+    let points: Vec<Point3<f64>> = (0..700)
+        .map(|i| {
+            let t = i as f64;
+            Point3::new(
+                (t * 0.37).sin() * 1.5,
+                (t * 0.11).cos(),
+                0.5 + (t * 0.07) % 5.0,
+            )
+        })
+        .collect();
+    let dets = [
+        det("cup", 0.0, 0.0, 640.0, 480.0),
+        det("book", 100.0, 50.0, 300.0, 400.0),
+        det("cup", 310.0, 200.0, 330.0, 230.0),
+        det("book", 500.0, 10.0, 639.0, 200.0),
+    ];
+    let mut f = filter(ScaleFilterConfig::default());
+    let frame =
+        ArFrame::new(k(), Isometry3::identity(), Gravity::arcore_world()).with_points(&points);
+    let upright = UprightView::identity(&frame);
+    let mut portable = Vec::new();
+    f.assess(&ScaleContext::new(&frame, &upright), &dets, &mut portable)
+        .unwrap();
+    portable.clear();
+    f.measure_all(&dets, &upright, &mut portable).unwrap();
+    let mut wide = Vec::new();
+    // SAFETY: AVX2 is detected above.
+    unsafe { f.measure_all_avx2(&dets, &upright, &mut wide) }.unwrap();
+    assert_eq!(format!("{portable:?}"), format!("{wide:?}"));
+    let measured = portable.iter().filter(|a| a.geometry.is_some()).count();
+    assert!(measured >= 3, "only {measured} boxes measured");
+}
