@@ -104,3 +104,63 @@ fn ablation_prints_both_tables_and_writes_identical_bytes_with_one_and_two_threa
         assert!(bytes == &b[name], "{name} differs between 1 and 2 threads");
     }
 }
+
+fn run(args: &[&std::ffi::OsStr]) -> String {
+    let output = Command::new(ardet_binary())
+        .args(args)
+        .output()
+        .expect("ardet starts");
+    assert!(
+        output.status.success(),
+        "ardet {args:?} failed:\n{}",
+        String::from_utf8_lossy(&output.stderr)
+    );
+    String::from_utf8(output.stdout).expect("UTF-8")
+}
+
+#[test]
+fn recorded_detections_replay_to_the_same_results_as_the_simulated_detector() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let data = dir.path().join("data");
+    let os = |s: &str| std::ffi::OsString::from(s);
+    let synth: Vec<std::ffi::OsString> = [
+        "synth",
+        "--rooms",
+        "2",
+        "--frames",
+        "5",
+        "--width",
+        "160",
+        "--height",
+        "120",
+        "--detections",
+        "--out",
+    ]
+    .iter()
+    .map(|s| os(s))
+    .chain([data.clone().into_os_string()])
+    .collect();
+    run(&synth.iter().map(|s| s.as_os_str()).collect::<Vec<_>>());
+    assert!(data.join("room_00/detections.jsonl").exists());
+    let ablation = |detector: &str, out: &str| {
+        let args: Vec<std::ffi::OsString> = vec![
+            os("ablation"),
+            os("--from"),
+            data.clone().into_os_string(),
+            os("--detector"),
+            os(detector),
+            os("--out"),
+            dir.path().join(out).into_os_string(),
+        ];
+        run(&args.iter().map(|s| s.as_os_str()).collect::<Vec<_>>())
+    };
+    let simulated = ablation("sim", "sim");
+    let recorded = ablation("recorded", "recorded");
+    assert_eq!(recorded, simulated);
+    let (a, b) = (
+        files(&dir.path().join("sim")),
+        files(&dir.path().join("recorded")),
+    );
+    assert_eq!(a["results.json"], b["results.json"]);
+    assert_eq!(a["results/all.json"], b["results/all.json"]);
+}

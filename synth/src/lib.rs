@@ -43,6 +43,7 @@
 #![deny(missing_docs)]
 
 pub mod coco;
+pub mod detections;
 pub mod error;
 pub mod furniture;
 pub mod generate;

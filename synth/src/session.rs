@@ -14,7 +14,8 @@
 //!   drift, true roll θ and gravity, upright view intrinsics, hold mode);
 //! - `images/NNNNNN.png` (RGB8), when rendered;
 //! - `gt_original.json`, `gt_upright.json`: COCO instances (see [`crate::coco`]), optional;
-//! - `detections.jsonl`: detections, written by the simulated detector (not read here).
+//! - `detections.jsonl`: a detector's output per frame and view, optional (see
+//!   [`crate::detections`]; `ardet synth --detections` writes the simulated detector's).
 //!
 //! Readers reject a wrong format name or version, a truncated line, a missing field, a
 //! non-finite or ill-typed number, naming the file, the line and the field.

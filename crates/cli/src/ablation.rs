@@ -15,6 +15,7 @@ use ardet_core::{DetectContext, Detection, Detector, FrameOutput, Pipeline};
 use ardet_eval::report::{FactorSample, Frame, ReportRow};
 use ardet_eval::{CocoAnnotation, CocoCategory, CocoDetection, CocoImage, CocoInstances, evaluate};
 use ardet_scale::ScaleDb;
+use ardet_synth::detections::{RecordedDetections, View};
 use ardet_synth::session::{FrameGt, Session};
 use ardet_synth::sim_detector::{SimDetector, SimDetectorParams, SimFrameInput};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -27,6 +28,8 @@ pub enum DetectorChoice {
     Sim(Box<SimDetectorParams>),
     /// A real ONNX model run on the session's images.
     Onnx(std::path::PathBuf),
+    /// A detector's output recorded in each session's `detections.jsonl`, one per session.
+    Recorded(Vec<RecordedDetections>),
 }
 
 /// Everything one ablation run needs besides the sessions.
@@ -226,7 +229,50 @@ fn detect_session(
                 .with_context(|| format!("loading {}", model.display()))?;
             detections_per_frame(orientation, detector, session, index)
         }
+        DetectorChoice::Recorded(recorded) => {
+            let view = if upright {
+                View::Upright
+            } else {
+                View::Original
+            };
+            let recorded = recorded
+                .get(index)
+                .with_context(|| format!("no recorded detections for session {index}"))?;
+            session
+                .frames
+                .iter()
+                .map(|f| {
+                    recorded.get(view, f.index).map(<[Detection]>::to_vec).with_context(|| {
+                        format!(
+                            "session {index}: detections.jsonl has no {} detections for frame {}",
+                            view.as_str(),
+                            f.index
+                        )
+                    })
+                })
+                .collect()
+        }
     }
+}
+
+/// The configured detector's output on every frame of `session` in both views, as
+/// `detections.jsonl` records it (`ardet synth --detections`).
+pub fn record_session(
+    setup: &AblationSetup,
+    session: &Session,
+    index: usize,
+) -> Result<RecordedDetections> {
+    let mut recorded = RecordedDetections::new();
+    for (view, upright) in [(View::Original, false), (View::Upright, true)] {
+        for (f, detections) in session
+            .frames
+            .iter()
+            .zip(detect_session(setup, session, index, upright)?)
+        {
+            recorded.insert(view, f.index, detections);
+        }
+    }
+    Ok(recorded)
 }
 
 /// Runs `detector` behind `orientation` on every frame of `session` and keeps its detections.

@@ -7,6 +7,7 @@ use anyhow::{Context, Result, bail};
 use ardet::paper::Modules;
 use ardet_eval::report::Report;
 use ardet_scale::ScaleDb;
+use ardet_synth::detections::RecordedDetections;
 use ardet_synth::generate::{SynthConfig, generate_dataset};
 use ardet_synth::session::Session;
 use ardet_synth::sim_detector::SimDetectorParams;
@@ -48,7 +49,8 @@ pub struct DataArgs {
     /// A scale database (TOML, DESIGN §5.2) replacing the shipped one.
     #[arg(long, value_name = "FILE")]
     pub scale_db: Option<PathBuf>,
-    /// `sim` (the simulated SSD, default) or `onnx:MODEL.onnx` (a real model on the renders).
+    /// `sim` (the simulated SSD, default), `onnx:MODEL.onnx` (a real model on the renders) or
+    /// `recorded` (each `--from` session's detections.jsonl, e.g. an on-device detector's).
     #[arg(long, default_value = "sim", value_parser = parse_detector)]
     pub detector: DetectorArg,
     /// Parameters of the simulated detector (TOML; default: the shipped calibration).
@@ -68,6 +70,8 @@ pub enum DetectorArg {
     Sim,
     /// An ONNX model path.
     Onnx(PathBuf),
+    /// The sessions' `detections.jsonl`.
+    Recorded,
 }
 
 fn parse_size(s: &str) -> Result<(u32, u32), String> {
@@ -85,8 +89,11 @@ fn parse_size(s: &str) -> Result<(u32, u32), String> {
 fn parse_detector(s: &str) -> Result<DetectorArg, String> {
     match s.split_once(':') {
         None if s == "sim" => Ok(DetectorArg::Sim),
+        None if s == "recorded" => Ok(DetectorArg::Recorded),
         Some(("onnx", path)) if !path.is_empty() => Ok(DetectorArg::Onnx(PathBuf::from(path))),
-        _ => Err(format!("expected `sim` or `onnx:MODEL.onnx`, got {s:?}")),
+        _ => Err(format!(
+            "expected `sim`, `onnx:MODEL.onnx` or `recorded`, got {s:?}"
+        )),
     }
 }
 
@@ -107,6 +114,19 @@ impl DataArgs {
                     bail!("--sim-params only applies to --detector sim");
                 }
                 DetectorChoice::Onnx(path.clone())
+            }
+            DetectorArg::Recorded => {
+                let Some(dir) = &self.from else {
+                    bail!("--detector recorded replays the detections.jsonl of --from sessions");
+                };
+                let recorded = session_dirs(dir)?
+                    .iter()
+                    .map(|d| {
+                        RecordedDetections::read(d)
+                            .with_context(|| format!("session {}", d.display()))
+                    })
+                    .collect::<Result<_>>()?;
+                DetectorChoice::Recorded(recorded)
             }
         };
         if !(0.0..=1.0).contains(&self.min_score) {
@@ -149,12 +169,9 @@ impl DataArgs {
 }
 
 /// A session folder, or a folder whose sub-folders (sorted by name) are sessions.
-pub fn load_sessions(dir: &Path, images: bool) -> Result<Vec<Session>> {
+pub fn session_dirs(dir: &Path) -> Result<Vec<PathBuf>> {
     if dir.join("session.json").exists() {
-        return Ok(vec![
-            Session::read(dir, images)
-                .with_context(|| format!("reading session {}", dir.display()))?,
-        ]);
+        return Ok(vec![dir.to_path_buf()]);
     }
     let mut dirs: Vec<PathBuf> = std::fs::read_dir(dir)
         .with_context(|| format!("reading {}", dir.display()))?
@@ -168,7 +185,13 @@ pub fn load_sessions(dir: &Path, images: bool) -> Result<Vec<Session>> {
             dir.display()
         );
     }
-    dirs.iter()
+    Ok(dirs)
+}
+
+/// Reads the sessions of [`session_dirs`].
+pub fn load_sessions(dir: &Path, images: bool) -> Result<Vec<Session>> {
+    session_dirs(dir)?
+        .iter()
         .map(|d| {
             Session::read(d, images).with_context(|| format!("reading session {}", d.display()))
         })
@@ -229,6 +252,10 @@ mod tests {
         assert!(
             matches!(parse_detector("onnx:m.onnx"), Ok(DetectorArg::Onnx(p)) if p == Path::new("m.onnx"))
         );
+        assert!(matches!(
+            parse_detector("recorded"),
+            Ok(DetectorArg::Recorded)
+        ));
         assert!(parse_detector("onnx:").is_err());
         assert!(parse_detector("yolo").is_err());
     }

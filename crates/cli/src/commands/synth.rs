@@ -64,6 +64,10 @@ struct GenerateArgs {
     /// Worker threads (default: all cores).
     #[arg(long)]
     threads: Option<usize>,
+    /// Also write detections.jsonl: the simulated detector's output in both views (replay it
+    /// with `ardet ablation --from DIR --detector recorded`).
+    #[arg(long)]
+    detections: bool,
 }
 
 #[derive(Debug, clap::Args)]
@@ -161,6 +165,17 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
                 session
                     .write(&dir)
                     .with_context(|| format!("writing {}", dir.display()))?;
+                if a.detections {
+                    let setup = crate::ablation::AblationSetup {
+                        detector: crate::ablation::DetectorChoice::Sim(Box::default()),
+                        scale_db: ardet_scale::ScaleDb::shipped(),
+                        rows: Vec::new(),
+                        min_score: 0.0,
+                    };
+                    crate::ablation::record_session(&setup, &session, i)?
+                        .write(&dir)
+                        .with_context(|| format!("writing {}", dir.display()))?;
+                }
                 bar.inc(1);
                 let n_gt = session
                     .gt_original

@@ -1,0 +1,252 @@
+//! `detections.jsonl` of a session folder: a detector's output per frame and view, so a
+//! recording made with an on-device detector (or the simulated one) can be replayed through
+//! the stages without running the detector again (`ardet ablation --detector recorded`).
+//!
+//! One JSON object per line:
+//! `{"frame": 3, "view": "original", "detections": [{"label": "chair", "p": 0.81,
+//! "bbox": [x0, y0, x1, y1]}, ...]}` — `view` is `"original"` (boxes in the camera image's
+//! pixels) or `"upright"` (boxes in the upright view the orientation stage derives from the
+//! frame's gravity, `ardet_orient::GravityOrientation` with default settings); `label` is a
+//! COCO name or id; `p` is the detector's probability `p_l`. A frame may have a line per view.
+//! The reader rejects malformed lines, unknown views or labels, non-finite or inverted boxes
+//! and probabilities outside `[0, 1]`, naming the file, line and field.
+
+use std::collections::BTreeMap;
+use std::io::{BufRead, Write};
+use std::path::Path;
+
+use ardet_core::{BBox, Category, Detection};
+use serde_json::{Value, json};
+
+use crate::error::{Result, SynthError, io_err};
+
+/// The file name inside a session folder.
+pub const FILE_NAME: &str = "detections.jsonl";
+
+/// The two views detections can be recorded in.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum View {
+    /// The camera's original image.
+    Original,
+    /// The upright virtual view of the orientation stage.
+    Upright,
+}
+
+impl View {
+    /// `"original"` or `"upright"`.
+    pub fn as_str(self) -> &'static str {
+        match self {
+            View::Original => "original",
+            View::Upright => "upright",
+        }
+    }
+}
+
+/// Recorded detections by `(view, frame index)`.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct RecordedDetections {
+    by_frame: BTreeMap<(View, u64), Vec<Detection>>,
+}
+
+impl RecordedDetections {
+    /// No detections.
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// Sets the detections of one frame in one view.
+    pub fn insert(&mut self, view: View, frame: u64, detections: Vec<Detection>) {
+        self.by_frame.insert((view, frame), detections);
+    }
+
+    /// The detections of one frame in one view, if recorded.
+    pub fn get(&self, view: View, frame: u64) -> Option<&[Detection]> {
+        self.by_frame.get(&(view, frame)).map(Vec::as_slice)
+    }
+
+    /// Whether any frame was recorded in `view`.
+    pub fn has_view(&self, view: View) -> bool {
+        self.by_frame.keys().any(|(v, _)| *v == view)
+    }
+
+    /// Writes `detections.jsonl` into `dir` (lines ordered by view, then frame).
+    pub fn write(&self, dir: &Path) -> Result<()> {
+        let path = dir.join(FILE_NAME);
+        let mut out = std::io::BufWriter::new(std::fs::File::create(&path).map_err(io_err(&path))?);
+        for ((view, frame), detections) in &self.by_frame {
+            let dets: Vec<Value> = detections
+                .iter()
+                .map(|d| {
+                    json!({"label": d.label.name(), "p": d.p_l,
+                           "bbox": [d.bbox.x0, d.bbox.y0, d.bbox.x1, d.bbox.y1]})
+                })
+                .collect();
+            let line = json!({"frame": frame, "view": view.as_str(), "detections": dets});
+            writeln!(out, "{line}").map_err(io_err(&path))?;
+        }
+        out.flush().map_err(io_err(&path))
+    }
+
+    /// Reads `detections.jsonl` from `dir`.
+    pub fn read(dir: &Path) -> Result<Self> {
+        let path = dir.join(FILE_NAME);
+        let file = std::fs::File::open(&path).map_err(io_err(&path))?;
+        let mut recorded = Self::new();
+        for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
+            let line = line.map_err(io_err(&path))?;
+            if line.trim().is_empty() {
+                continue;
+            }
+            let err = |field: &str, reason: String| SynthError::Format {
+                path: path.clone(),
+                line: i + 1,
+                field: field.to_owned(),
+                reason,
+            };
+            let v: Value =
+                serde_json::from_str(&line).map_err(|e| err("", format!("invalid JSON: {e}")))?;
+            let frame = v["frame"]
+                .as_u64()
+                .ok_or_else(|| err("frame", "expected a frame index".into()))?;
+            let view = match v["view"].as_str() {
+                Some("original") => View::Original,
+                Some("upright") => View::Upright,
+                other => {
+                    return Err(err(
+                        "view",
+                        format!("expected \"original\" or \"upright\", got {other:?}"),
+                    ));
+                }
+            };
+            let dets = v["detections"]
+                .as_array()
+                .ok_or_else(|| err("detections", "expected an array".into()))?;
+            let mut detections = Vec::with_capacity(dets.len());
+            for (j, d) in dets.iter().enumerate() {
+                let field = |name: &str| format!("detections[{j}].{name}");
+                let label = match &d["label"] {
+                    Value::String(name) => Category::from_name(name),
+                    Value::Number(id) => id
+                        .as_u64()
+                        .and_then(|id| u32::try_from(id).ok())
+                        .map_or_else(
+                            || Category::from_name(&id.to_string()),
+                            Category::try_from_coco_id,
+                        ),
+                    other => {
+                        return Err(err(
+                            &field("label"),
+                            format!("expected a COCO name or id, got {other}"),
+                        ));
+                    }
+                }
+                .map_err(|e| err(&field("label"), e.to_string()))?;
+                let p_l = d["p"]
+                    .as_f64()
+                    .ok_or_else(|| err(&field("p"), "expected a number".into()))?;
+                let bbox = d["bbox"]
+                    .as_array()
+                    .filter(|b| b.len() == 4)
+                    .and_then(|b| b.iter().map(Value::as_f64).collect::<Option<Vec<f64>>>())
+                    .ok_or_else(|| err(&field("bbox"), "expected [x0, y0, x1, y1]".into()))?;
+                let detection = Detection {
+                    bbox: BBox::new(bbox[0], bbox[1], bbox[2], bbox[3])
+                        .map_err(|e| err(&field("bbox"), e.to_string()))?,
+                    label,
+                    p_l,
+                };
+                detection
+                    .validate("detection")
+                    .map_err(|e| err(&field("p"), e.to_string()))?;
+                detections.push(detection);
+            }
+            if recorded
+                .by_frame
+                .insert((view, frame), detections)
+                .is_some()
+            {
+                return Err(err(
+                    "frame",
+                    format!("frame {frame} recorded twice in the {} view", view.as_str()),
+                ));
+            }
+        }
+        Ok(recorded)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn chair(p_l: f64) -> Detection {
+        Detection {
+            bbox: BBox::new(10.0, 20.0, 110.5, 220.25).unwrap(),
+            label: Category::from_name("chair").unwrap(),
+            p_l,
+        }
+    }
+
+    #[test]
+    fn round_trip_is_exact() {
+        let dir = tempfile::tempdir().unwrap();
+        let mut r = RecordedDetections::new();
+        r.insert(View::Original, 0, vec![chair(0.8125), chair(0.1)]);
+        r.insert(View::Upright, 0, vec![]);
+        r.insert(View::Upright, 7, vec![chair(1.0 / 3.0)]);
+        r.write(dir.path()).unwrap();
+        let back = RecordedDetections::read(dir.path()).unwrap();
+        assert_eq!(back, r);
+        assert!(back.has_view(View::Upright));
+        assert_eq!(back.get(View::Upright, 7).unwrap()[0].p_l, 1.0 / 3.0);
+        assert!(back.get(View::Original, 7).is_none());
+    }
+
+    #[test]
+    fn bad_lines_name_the_file_line_and_field() {
+        let dir = tempfile::tempdir().unwrap();
+        let cases = [
+            (r#"{"frame":0,"view":"sideways","detections":[]}"#, "view"),
+            (
+                r#"{"frame":0,"view":"original","detections":[{"label":"sofa","p":0.5,"bbox":[0,0,1,1]}]}"#,
+                "detections[0].label",
+            ),
+            (
+                r#"{"frame":0,"view":"original","detections":[{"label":62,"p":1.5,"bbox":[0,0,1,1]}]}"#,
+                "detections[0].p",
+            ),
+            (
+                r#"{"frame":0,"view":"original","detections":[{"label":62,"p":0.5,"bbox":[5,0,1,1]}]}"#,
+                "detections[0].bbox",
+            ),
+            (
+                r#"{"frame":0,"view":"original","detections":[{"label":62,"p":0.5,"bbox":[0,0,1]}]}"#,
+                "detections[0].bbox",
+            ),
+            (
+                r#"{"frame":0,"view":"original","detections":[{"label":62,"p":0.5,"bbox":[0,0,1,1]}"#,
+                "",
+            ),
+            (
+                "{\"frame\":0,\"view\":\"original\",\"detections\":[]}\n{\"frame\":0,\"view\":\"original\",\"detections\":[]}",
+                "frame",
+            ),
+        ];
+        for (text, field) in cases {
+            std::fs::write(dir.path().join(FILE_NAME), text).unwrap();
+            let e = RecordedDetections::read(dir.path()).unwrap_err();
+            match &e {
+                SynthError::Format { path, field: f, .. } => {
+                    assert!(path.ends_with(FILE_NAME));
+                    assert_eq!(f, field, "{e}");
+                }
+                other => panic!("unexpected {other}"),
+            }
+        }
+        std::fs::remove_file(dir.path().join(FILE_NAME)).unwrap();
+        assert!(matches!(
+            RecordedDetections::read(dir.path()),
+            Err(SynthError::Io { .. })
+        ));
+    }
+}
