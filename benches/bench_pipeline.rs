@@ -8,51 +8,17 @@
 
 use std::hint::black_box;
 
-use ardet::orient::{LetterboxRounding, Placement, TensorSpec, Warper, upright_view};
+use ardet::orient::upright_view;
 use ardet::paper::{PaperConfig, paper_pipeline};
+use ardet_benches::PreprocessOnly;
 use ardet_core::{
-    ArFrame, BBox, Category, DetectContext, Detection, Detector, FrameOutput, Geometry, Gravity,
-    ImageView, Intrinsics, MapContext, MapObservation,
+    ArFrame, BBox, Category, Detection, FrameOutput, Geometry, Gravity, ImageView, Intrinsics,
+    MapContext, MapObservation,
 };
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 
 const ROLL_RAD: f64 = 30.0 * std::f64::consts::PI / 180.0;
-
-/// Stands in for the DNN: does the real preprocessing (one fused warp into a 300x300 tensor)
-/// and returns 10 fixed boxes, so the bench measures everything but inference.
-struct PreprocessOnly {
-    warper: Warper,
-    spec: TensorSpec,
-    tensor: Vec<f32>,
-    boxes: Vec<Detection>,
-}
-
-impl Detector for PreprocessOnly {
-    fn detect(
-        &mut self,
-        ctx: &DetectContext<'_, '_>,
-        out: &mut Vec<Detection>,
-    ) -> ardet_core::Result<()> {
-        let image = ctx
-            .frame
-            .image
-            .ok_or_else(|| ardet_core::Error::stage(ardet_core::StageKind::Detector, "no image"))?;
-        self.warper
-            .warp_upright_into_tensor(
-                &image,
-                ctx.upright,
-                &self.spec,
-                Placement::TopLeft,
-                LetterboxRounding::Floor,
-                &mut self.tensor,
-            )
-            .map_err(|e| ardet_core::Error::stage(ardet_core::StageKind::Detector, e))?;
-        black_box(&self.tensor);
-        out.extend_from_slice(&self.boxes);
-        Ok(())
-    }
-}
 
 /// xorshift64*.
 struct Rng(u64);
@@ -131,12 +97,7 @@ fn bench_pipeline(c: &mut Criterion) {
         })
         .collect();
 
-    let detector = PreprocessOnly {
-        warper: Warper::new(),
-        spec: TensorSpec::raw(300, 300),
-        tensor: vec![0.0; 300 * 300 * 3],
-        boxes,
-    };
+    let detector = PreprocessOnly::new(300, boxes);
     let mut pipeline = paper_pipeline(detector, PaperConfig::default()).expect("paper preset");
 
     // 2,000 superpoints elsewhere in the room (a 0.8 m lattice behind the camera), plus the

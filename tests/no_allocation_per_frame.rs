@@ -8,11 +8,10 @@ use std::sync::atomic::{AtomicUsize, Ordering};
 
 use ardet::core::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use ardet::core::{
-    ArFrame, BBox, Category, DetectContext, Detection, Detector, FrameOutput, Gravity, ImageView,
-    Intrinsics,
+    ArFrame, BBox, Category, Detection, FrameOutput, Gravity, ImageView, Intrinsics,
 };
-use ardet::orient::{LetterboxRounding, Placement, TensorSpec, Warper};
 use ardet::paper::{PaperConfig, paper_pipeline};
+use ardet_benches::PreprocessOnly;
 
 /// Counts every allocation and reallocation made by this test binary.
 struct Counting;
@@ -40,38 +39,6 @@ unsafe impl GlobalAlloc for Counting {
 #[global_allocator]
 static GLOBAL: Counting = Counting;
 
-/// The detector's preprocessing (one warp into the tensor) and 10 fixed boxes.
-struct PreprocessOnly {
-    warper: Warper,
-    spec: TensorSpec,
-    tensor: Vec<f32>,
-    boxes: Vec<Detection>,
-}
-
-impl Detector for PreprocessOnly {
-    fn detect(
-        &mut self,
-        ctx: &DetectContext<'_, '_>,
-        out: &mut Vec<Detection>,
-    ) -> ardet::core::Result<()> {
-        let image = ctx.frame.image.ok_or_else(|| {
-            ardet::core::Error::stage(ardet::core::StageKind::Detector, "no image")
-        })?;
-        self.warper
-            .warp_upright_into_tensor(
-                &image,
-                ctx.upright,
-                &self.spec,
-                Placement::TopLeft,
-                LetterboxRounding::Floor,
-                &mut self.tensor,
-            )
-            .map_err(|e| ardet::core::Error::stage(ardet::core::StageKind::Detector, e))?;
-        out.extend_from_slice(&self.boxes);
-        Ok(())
-    }
-}
-
 #[test]
 fn the_paper_pipeline_allocates_nothing_per_frame_after_warm_up() {
     let k = Intrinsics::new(500.0, 500.0, 320.0, 240.0, 640, 480).unwrap();
@@ -98,12 +65,7 @@ fn the_paper_pipeline_allocates_nothing_per_frame_after_warm_up() {
         })
         .collect();
     let chair = Category::from_name("chair").unwrap();
-    let mut detector = PreprocessOnly {
-        warper: Warper::new(),
-        spec: TensorSpec::raw(300, 300),
-        tensor: vec![0.0; 300 * 300 * 3],
-        boxes: Vec::new(),
-    };
+    let mut detector = PreprocessOnly::new(300, Vec::new());
     let gravity = Gravity::InWorld(Vector3::new(0.0, 1.0, 0.0));
     let frame_at = |index| {
         ArFrame::new(k, pose, gravity)
