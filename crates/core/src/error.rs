@@ -104,6 +104,18 @@ pub enum Error {
         /// Bytes given.
         len: usize,
     },
+    /// A depth buffer whose length does not match its declared size.
+    #[error("depth buffer holds {len} values, but {width}x{height} needs {needed}")]
+    DepthSize {
+        /// Declared width in pixels.
+        width: u32,
+        /// Declared height in pixels.
+        height: u32,
+        /// Values needed (`width · height`).
+        needed: usize,
+        /// Values given.
+        len: usize,
+    },
     /// An unknown COCO category id or name.
     #[error("unknown COCO category {what}")]
     UnknownCategory {

@@ -142,6 +142,78 @@ impl<'a> ImageView<'a> {
     }
 }
 
+/// A borrowed metric depth image: `f32` metres along the optical axis (the camera-frame `z`,
+/// as the ARCore Depth API, ARKit's `sceneDepth` and Kinect-style sensors deliver it),
+/// row-major and tightly packed; `0`, negative and non-finite values mean "no depth" (a hole).
+///
+/// The depth camera is registered to the colour camera: the same pose (`world_from_camera` of
+/// the frame) with its own resolution and intrinsics (phones deliver 160x120 to 256x192), so
+/// the colour pixel `(u, v)` and the depth pixel `(u_d, v_d)` of one ray are related by
+/// `K_d · K⁻¹`.
+///
+/// ```
+/// use ardet_core::{DepthView, Intrinsics};
+/// let k = Intrinsics::new(100.0, 100.0, 80.0, 60.0, 160, 120)?;
+/// let depth = vec![1.5_f32; 160 * 120];
+/// let view = DepthView::new(&depth, k)?;
+/// assert_eq!(view.at(10, 20), Some(1.5));
+/// assert!(DepthView::new(&depth[1..], k).is_err());
+/// # Ok::<(), ardet_core::Error>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct DepthView<'a> {
+    data: &'a [f32],
+    intrinsics: Intrinsics,
+}
+
+impl<'a> DepthView<'a> {
+    /// A depth view of `intrinsics.width × intrinsics.height` values; fails on invalid
+    /// intrinsics or a buffer of another length.
+    pub fn new(data: &'a [f32], intrinsics: Intrinsics) -> Result<Self> {
+        intrinsics.validate()?;
+        let needed = intrinsics.width as usize * intrinsics.height as usize;
+        if data.len() != needed {
+            return Err(Error::DepthSize {
+                width: intrinsics.width,
+                height: intrinsics.height,
+                needed,
+                len: data.len(),
+            });
+        }
+        Ok(DepthView { data, intrinsics })
+    }
+
+    /// The depth camera's intrinsics `K_d` (its size is the depth image's).
+    pub fn intrinsics(&self) -> &Intrinsics {
+        &self.intrinsics
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.intrinsics.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.intrinsics.height
+    }
+
+    /// The raw values, row-major.
+    pub fn data(&self) -> &'a [f32] {
+        self.data
+    }
+
+    /// The depth of pixel `(x, y)` in metres, `None` outside the image or at a hole.
+    #[inline]
+    pub fn at(&self, x: u32, y: u32) -> Option<f32> {
+        if x >= self.intrinsics.width || y >= self.intrinsics.height {
+            return None;
+        }
+        let z = self.data[y as usize * self.intrinsics.width as usize + x as usize];
+        (z.is_finite() && z > 0.0).then_some(z)
+    }
+}
+
 /// One AR frame: the context struct every stage receives (fields may be added in later
 /// versions, so build it with [`ArFrame::new`] and the `with_*` methods).
 ///
@@ -176,6 +248,9 @@ pub struct ArFrame<'a> {
     pub points_in_world: &'a [Point3<f64>],
     /// The original RGB image, when there is one (benchmarks and replays run without).
     pub image: Option<ImageView<'a>>,
+    /// A metric depth image registered to this camera (ARCore Depth API, LiDAR), when there
+    /// is one: an alternative geometry source to the sparse points.
+    pub depth: Option<DepthView<'a>>,
 }
 
 impl<'a> ArFrame<'a> {
@@ -193,6 +268,7 @@ impl<'a> ArFrame<'a> {
             gravity,
             points_in_world: &[],
             image: None,
+            depth: None,
         }
     }
 
@@ -217,6 +293,12 @@ impl<'a> ArFrame<'a> {
     /// Sets the image.
     pub fn with_image(mut self, image: ImageView<'a>) -> Self {
         self.image = Some(image);
+        self
+    }
+
+    /// Sets the depth image.
+    pub fn with_depth(mut self, depth: DepthView<'a>) -> Self {
+        self.depth = Some(depth);
         self
     }
 

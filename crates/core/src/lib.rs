@@ -67,7 +67,7 @@ pub use category::Category;
 pub use conventions::{ArMatrix, from_arcore, from_arkit};
 pub use detection::{Detection, FusedDetection, Geometry, ScaleAssessment, UprightView};
 pub use error::{Error, Result, StageKind};
-pub use frame::{ArFrame, Gravity, ImageView};
+pub use frame::{ArFrame, DepthView, Gravity, ImageView};
 pub use pipeline::{BoxedPipeline, FrameOutput, Pipeline};
 pub use scale_range::{ScaleRange, ScaleTable};
 pub use stage::{

@@ -175,6 +175,14 @@ pub enum ScaleError {
         /// The database's origin (its file, or `shipped`).
         origin: String,
     },
+    /// The geometry source is the depth image, but the frame has none.
+    #[error(
+        "frame {frame} has no depth image, but the scale filter's geometry source is `depth` (use `points`, or give the frame a depth map)"
+    )]
+    NoDepth {
+        /// The frame's index.
+        frame: u64,
+    },
     /// An invalid [`crate::ScaleFilterConfig`] value.
     #[error("scale filter config: {field} must be {expected} (got {value})")]
     InvalidConfig {

@@ -3,15 +3,16 @@
 
 use std::fmt;
 
-use ardet_core::nalgebra::Point3;
+use ardet_core::nalgebra::{Matrix3, Point2, Point3, Vector3};
 use ardet_core::{
-    BBox, Detection, Error, Geometry, Intrinsics, ScaleAssessment, ScaleContext, ScaleFilter,
-    ScaleRange, StageKind, UprightView,
+    ArFrame, BBox, DepthView, Detection, Error, Geometry, Intrinsics, ScaleAssessment,
+    ScaleContext, ScaleFilter, ScaleRange, StageKind, UprightView,
 };
 
 use crate::db::ScaleDb;
 use crate::error::ScaleError;
 use crate::grid::ProjectedPoints;
+use crate::size::{GeometrySource, SizeEstimator, estimate_size};
 
 /// Eq. 2: `p_scale = 1` if `min_w ≤ D_w ≤ max_w` and `min_h ≤ D_h ≤ max_h` (bounds inclusive),
 /// else `penalty` (the paper's 0.5). A NaN size is never in range.
@@ -264,6 +265,10 @@ pub struct ScaleFilterConfig {
     /// `false` measures geometry (for the map) but always gives `p_scale = 1`: the ablation
     /// rows with the map but without the scale filter.
     pub apply_penalty: bool,
+    /// How `(D_w, D_h)` is computed (default: the paper's Eq. 1).
+    pub size_estimator: SizeEstimator,
+    /// Where `loc` comes from (default: the sparse points, as in the paper).
+    pub geometry: GeometrySource,
 }
 
 impl Default for ScaleFilterConfig {
@@ -274,6 +279,8 @@ impl Default for ScaleFilterConfig {
             penalty: 0.5,
             z_min_m: 0.05,
             apply_penalty: true,
+            size_estimator: SizeEstimator::Paper,
+            geometry: GeometrySource::Points,
         }
     }
 }
@@ -318,8 +325,24 @@ impl ScaleFilterConfig {
 /// - `loc` = component-wise median of the selected 3D points (even count: mean of the two
 ///   middle values);
 /// - `d = ‖loc − c‖`, `c` the camera centre;
-/// - `(D_w, D_h)` by Eq. 1 ([`metric_size`]) from the box size in the virtual frame's pixels;
+/// - `(D_w, D_h)` by Eq. 1 ([`metric_size`]) from the box size in the virtual frame's pixels
+///   (or by another [`SizeEstimator`], `config.size_estimator`: see [`crate::size`]);
 /// - `p_scale` by Eq. 2 ([`p_scale`]) against the database range of the detection's label.
+///
+/// **Depth as the geometry source** (`config.geometry = GeometrySource::Depth`, the paper's
+/// future work): `loc` comes from the frame's depth image ([`ardet_core::DepthView`]) instead
+/// of the points. The statistic is the **median depth of the valid depth pixels whose centres
+/// fall inside the box's central region** (the box shrunk to half its width and height about
+/// its centre), and `loc` is the point at that depth on the ray through the box centre. Why:
+/// background lies behind the object and shows through at the box's margins (around a
+/// chair's legs, beside a lamp, above a low table), so a median over the whole box reads the
+/// background once the object covers less than half of it, and a low percentile reads
+/// whatever is nearest — a foreground occluder, the floor in front, the object's near edge.
+/// The central region is mostly object for any box a detector draws around one. When fewer
+/// than `min_points` valid pixels fall inside the central region (a small box on a coarse
+/// depth image), the whole box is used; with fewer still there is no geometry. `n_points`
+/// then counts depth pixels. A frame without a depth image is an error (a silent fall-back to
+/// points would mislabel a measurement).
 ///
 /// Choices where DESIGN is silent:
 ///
@@ -359,6 +382,8 @@ pub struct PaperScaleFilter {
     keys: Vec<i64>,
     /// Scratch of the median's selection.
     scratch: Vec<i64>,
+    /// Depth values selected in one box (depth geometry source).
+    depths: Vec<f64>,
 }
 
 impl fmt::Debug for PaperScaleFilter {
@@ -381,6 +406,7 @@ impl Default for PaperScaleFilter {
             selected: Default::default(),
             keys: Vec::new(),
             scratch: Vec::new(),
+            depths: Vec::new(),
         }
     }
 }
@@ -406,11 +432,16 @@ impl PaperScaleFilter {
         &self.config
     }
 
-    /// Geometry of one box from the current frame's projections (`None` under `min_points`).
+    /// `loc` of one box in the camera of `upright`, and how many points (or depth pixels) it
+    /// rests on; `None` under `min_points`.
     #[inline(always)]
-    fn measure(&mut self, bbox: &BBox, upright: &UprightView) -> Option<Geometry> {
+    fn locate(&mut self, bbox: &BBox, frame: &FrameGeometry<'_>) -> Option<(Point3<f64>, usize)> {
+        let min_points = self.config.min_points.max(1);
+        if let Some(depth) = &frame.depth {
+            return self.locate_in_depth(bbox, depth, &frame.upright.intrinsics, min_points);
+        }
         let count = self.points.select_in_box(bbox, &mut self.selected);
-        if count < self.config.min_points.max(1) {
+        if count < min_points {
             return None;
         }
         let (keys, scratch) = (&mut self.keys, &mut self.scratch);
@@ -420,13 +451,160 @@ impl PaperScaleFilter {
             median_by_keys(&sy[..count], keys, scratch)?,
             median_by_keys(&sz[..count], keys, scratch)?,
         );
-        let distance_m = median_in_camera.coords.norm();
+        Some((median_in_camera, count))
+    }
+
+    /// The depth-image `loc` of one box (see the type's docs): the median depth of the box's
+    /// central region, else of the whole box, on the ray through the box centre.
+    fn locate_in_depth(
+        &mut self,
+        bbox: &BBox,
+        depth: &DepthGeometry<'_>,
+        k: &Intrinsics,
+        min_points: usize,
+    ) -> Option<(Point3<f64>, usize)> {
+        let (x0, y0, x1, y1) = (bbox.x0, bbox.y0, bbox.x1, bbox.y1);
+        if !(x0.is_finite() && y0.is_finite() && x1.is_finite() && y1.is_finite()) {
+            return None;
+        }
+        let (cu, cv) = (0.5 * (x0 + x1), 0.5 * (y0 + y1));
+        let (hw, hh) = (0.5 * (x1 - x0), 0.5 * (y1 - y0));
+        let central = [cu - 0.5 * hw, cv - 0.5 * hh, cu + 0.5 * hw, cv + 0.5 * hh];
+        let mut n = depth.select(central, &mut self.depths);
+        if n < min_points {
+            n = depth.select([x0, y0, x1, y1], &mut self.depths);
+        }
+        if n < min_points {
+            return None;
+        }
+        let z = median_by_keys(&self.depths[..n], &mut self.keys, &mut self.scratch)?;
+        Some((
+            Point3::new((cu - k.cx) / k.fx * z, (cv - k.cy) / k.fy * z, z),
+            n,
+        ))
+    }
+
+    /// Geometry of one box from the current frame's projections or depth image (`None`
+    /// under `min_points`).
+    #[inline(always)]
+    fn measure(&mut self, bbox: &BBox, frame: &FrameGeometry<'_>) -> Option<Geometry> {
+        let (loc_in_camera, n_points) = self.locate(bbox, frame)?;
+        let upright = frame.upright;
         Some(Geometry {
-            loc: upright.world_from_camera * median_in_camera,
-            distance_m,
-            size_m: metric_size(bbox, &upright.intrinsics, distance_m),
-            n_points: count,
+            loc: upright.world_from_camera * loc_in_camera,
+            distance_m: loc_in_camera.coords.norm(),
+            size_m: estimate_size(
+                self.config.size_estimator,
+                bbox,
+                &upright.intrinsics,
+                &loc_in_camera,
+                &frame.up,
+            ),
+            n_points,
         })
+    }
+}
+
+/// What the per-box work needs of the frame.
+struct FrameGeometry<'f> {
+    upright: &'f UprightView,
+    /// The unit up vector (against gravity) in the camera of `upright`; only the
+    /// gravity-aware estimator reads it (zero otherwise).
+    up: Vector3<f64>,
+    /// The depth image, when it is the geometry source.
+    depth: Option<DepthGeometry<'f>>,
+}
+
+impl<'f> FrameGeometry<'f> {
+    fn new(
+        frame: &'f ArFrame<'_>,
+        upright: &'f UprightView,
+        config: &ScaleFilterConfig,
+    ) -> ardet_core::Result<Self> {
+        let up = if config.size_estimator == SizeEstimator::Gravity {
+            let g_world = frame.gravity.in_world(&frame.world_from_camera)?;
+            -upright.world_from_camera.rotation.inverse_transform_vector(&g_world)
+        } else {
+            Vector3::zeros()
+        };
+        let depth = match config.geometry {
+            GeometrySource::Points => None,
+            GeometrySource::Depth => {
+                let view = frame.depth.ok_or_else(|| {
+                    Error::stage(
+                        StageKind::ScaleFilter,
+                        ScaleError::NoDepth { frame: frame.index },
+                    )
+                })?;
+                Some(DepthGeometry::new(view, &frame.intrinsics, upright))
+            }
+        };
+        Ok(FrameGeometry { upright, up, depth })
+    }
+}
+
+/// A depth image and the affine map from its pixels to the boxes' (upright) pixels.
+struct DepthGeometry<'a> {
+    view: DepthView<'a>,
+    /// Depth pixel → box pixel (homogeneous, affine).
+    box_from_depth: Matrix3<f64>,
+    /// Box pixel → depth pixel.
+    depth_from_box: Matrix3<f64>,
+}
+
+impl<'a> DepthGeometry<'a> {
+    /// The depth camera shares the colour camera's pose, so a colour pixel maps to a depth
+    /// pixel by `K_d · K⁻¹`, and a box pixel to a colour pixel by `A⁻¹`.
+    fn new(view: DepthView<'a>, k: &Intrinsics, upright: &UprightView) -> Self {
+        let depth_from_original = view.intrinsics().matrix() * k.inverse_matrix();
+        let depth_from_box = depth_from_original * upright.original_from_upright.matrix();
+        let original_from_depth = k.matrix() * view.intrinsics().inverse_matrix();
+        let box_from_depth = upright.upright_from_original.matrix() * original_from_depth;
+        DepthGeometry {
+            view,
+            box_from_depth,
+            depth_from_box,
+        }
+    }
+
+    /// The valid depths (metres) of the depth pixels whose centres map inside `rect`
+    /// (`[x0, y0, x1, y1]` in box pixels, borders included), into `out` (grown as needed);
+    /// returns how many.
+    fn select(&self, rect: [f64; 4], out: &mut Vec<f64>) -> usize {
+        let [x0, y0, x1, y1] = rect;
+        let (w, h) = (self.view.width(), self.view.height());
+        // The depth pixels to visit: the bounding rectangle of the rect's mapped corners.
+        let (mut lo, mut hi) = (Point2::new(f64::MAX, f64::MAX), Point2::new(f64::MIN, f64::MIN));
+        for (x, y) in [(x0, y0), (x1, y0), (x0, y1), (x1, y1)] {
+            let p = self.depth_from_box.transform_point(&Point2::new(x, y));
+            lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));
+            hi = Point2::new(hi.x.max(p.x), hi.y.max(p.y));
+        }
+        // Pixel `i` has its centre at `i + 0.5`; clamp before converting (no overflow).
+        let first = |a: f64, n: u32| (a - 0.5).ceil().clamp(0.0, n as f64) as u32;
+        let last = |b: f64, n: u32| (b - 0.5).floor().clamp(-1.0, n as f64 - 1.0) as i64;
+        let (cx0, cy0) = (first(lo.x, w), first(lo.y, h));
+        let (cx1, cy1) = (last(hi.x, w), last(hi.y, h));
+        let mut n = 0;
+        for y in cy0 as i64..=cy1 {
+            for x in cx0 as i64..=cx1 {
+                let (x, y) = (x as u32, y as u32);
+                let Some(z) = self.view.at(x, y) else {
+                    continue;
+                };
+                let p = self
+                    .box_from_depth
+                    .transform_point(&Point2::new(x as f64 + 0.5, y as f64 + 0.5));
+                if p.x >= x0 && p.x <= x1 && p.y >= y0 && p.y <= y1 {
+                    if n == out.len() {
+                        out.push(0.0);
+                    }
+                    out[n] = z as f64;
+                    n += 1;
+                }
+            }
+        }
+        n
     }
 }
 
@@ -447,8 +625,11 @@ impl ScaleFilter for PaperScaleFilter {
                     .map_err(|e| Error::stage(StageKind::ScaleFilter, e))?;
             }
         }
-        self.points
-            .project(ctx.frame.points_in_world, ctx.upright, self.config.z_min_m);
+        let frame = FrameGeometry::new(ctx.frame, ctx.upright, &self.config)?;
+        if frame.depth.is_none() {
+            self.points
+                .project(ctx.frame.points_in_world, ctx.upright, self.config.z_min_m);
+        }
         let n = self.points.len();
         for axis in &mut self.selected {
             if axis.len() < n {
@@ -464,9 +645,9 @@ impl ScaleFilter for PaperScaleFilter {
         #[cfg(target_arch = "x86_64")]
         if std::arch::is_x86_feature_detected!("avx2") {
             // SAFETY: the CPU has AVX2 (detected just above), all `measure_all_avx2` requires.
-            return unsafe { self.measure_all_avx2(detections, ctx.upright, out) };
+            return unsafe { self.measure_all_avx2(detections, &frame, out) };
         }
-        self.measure_all(detections, ctx.upright, out)
+        self.measure_all(detections, &frame, out)
     }
 }
 
@@ -479,10 +660,10 @@ impl PaperScaleFilter {
     fn measure_all_avx2(
         &mut self,
         detections: &[Detection],
-        upright: &UprightView,
+        frame: &FrameGeometry<'_>,
         out: &mut Vec<ScaleAssessment>,
     ) -> ardet_core::Result<()> {
-        self.measure_all(detections, upright, out)
+        self.measure_all(detections, frame, out)
     }
 
     /// Geometry and `p_scale` of every detection, appended to `out`, once the frame's points
@@ -491,11 +672,11 @@ impl PaperScaleFilter {
     fn measure_all(
         &mut self,
         detections: &[Detection],
-        upright: &UprightView,
+        frame: &FrameGeometry<'_>,
         out: &mut Vec<ScaleAssessment>,
     ) -> ardet_core::Result<()> {
         for d in detections {
-            let geometry = self.measure(&d.bbox, upright);
+            let geometry = self.measure(&d.bbox, frame);
             let p = match (&geometry, self.config.apply_penalty) {
                 (Some(g), true) => {
                     let range = self

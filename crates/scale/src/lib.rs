@@ -13,6 +13,10 @@
 //!   `maxScale(l)` from [`ScaleDb::table`].
 //! - The pure pieces — [`metric_size`] (Eq. 1), [`p_scale`] (Eq. 2), [`median_point`],
 //!   [`median_in_place`] — are public for tests and for other pipelines.
+//! - [`size`]: the size estimators behind `ScaleFilterConfig::size_estimator` — the paper's
+//!   Eq. 1 (default), Eq. 1 with the camera-frame depth, and the gravity-aware
+//!   [`gravity_aware_size`] — and the geometry source `ScaleFilterConfig::geometry` (the
+//!   sparse points, or a metric depth image).
 //!
 //! ```
 //! use ardet_core::{ArFrame, BBox, Category, Detection, Gravity, Intrinsics};
@@ -59,9 +63,11 @@ mod db;
 mod error;
 mod filter;
 mod grid;
+pub mod size;
 
 pub use db::{SHIPPED_ORIGIN, SHIPPED_TOML, ScaleDb};
 pub use error::{EntryRef, ScaleError};
 pub use filter::{
     PaperScaleFilter, ScaleFilterConfig, median_in_place, median_point, metric_size, p_scale,
 };
+pub use size::{GeometrySource, SizeEstimator, estimate_size, gravity_aware_size};

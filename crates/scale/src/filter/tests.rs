@@ -640,11 +640,163 @@ fn avx2_and_portable_paths_agree_bit_for_bit() {
     f.assess(&ScaleContext::new(&frame, &upright), &dets, &mut portable)
         .unwrap();
     portable.clear();
-    f.measure_all(&dets, &upright, &mut portable).unwrap();
+    let geometry = FrameGeometry::new(&frame, &upright, f.config()).unwrap();
+    f.measure_all(&dets, &geometry, &mut portable).unwrap();
     let mut wide = Vec::new();
     // SAFETY: AVX2 is detected above.
-    unsafe { f.measure_all_avx2(&dets, &upright, &mut wide) }.unwrap();
+    unsafe { f.measure_all_avx2(&dets, &geometry, &mut wide) }.unwrap();
     assert_eq!(format!("{portable:?}"), format!("{wide:?}"));
     let measured = portable.iter().filter(|a| a.geometry.is_some()).count();
     assert!(measured >= 3, "only {measured} boxes measured");
+}
+
+/// A 160x120 depth image at ¼ of the colour camera `k()` (fx 500, fy 400, 640x480).
+fn k_depth() -> Intrinsics {
+    Intrinsics::new(125.0, 100.0, 80.0, 60.0, 160, 120).unwrap()
+}
+
+fn depth_config() -> ScaleFilterConfig {
+    ScaleFilterConfig {
+        geometry: GeometrySource::Depth,
+        apply_penalty: false,
+        ..ScaleFilterConfig::default()
+    }
+}
+
+fn assess_depth(
+    f: &mut PaperScaleFilter,
+    depth: &[f32],
+    dets: &[Detection],
+) -> ardet_core::Result<Vec<ScaleAssessment>> {
+    let view = DepthView::new(depth, k_depth()).unwrap();
+    let frame = ArFrame::new(k(), Isometry3::identity(), Gravity::arcore_world()).with_depth(view);
+    let upright = UprightView::identity(&frame);
+    let mut out = Vec::new();
+    f.assess(&ScaleContext::new(&frame, &upright), dets, &mut out)?;
+    Ok(out)
+}
+
+#[test]
+fn depth_source_on_a_plane_hand_computed() {
+    // A wall 2 m ahead everywhere. Box [200, 160, 440, 320]: central region [260, 200, 380,
+    // 280] = depth pixels [65, 50, 95, 70], whose centres i + 0.5 lie inside for i = 65..=94
+    // (30 columns) and 50..=69 (20 rows): 600 pixels.
+    let depth = vec![2.0f32; 160 * 120];
+    let mut f = filter(depth_config());
+    let out = assess_depth(&mut f, &depth, &[det("cup", 200.0, 160.0, 440.0, 320.0)]).unwrap();
+    let g = out[0].geometry.expect("depth inside the box");
+    assert_eq!(g.n_points, 600);
+    // loc on the ray through the box centre (320, 240) = the principal point: (0, 0, 2).
+    assert_eq!(g.loc, Point3::new(0.0, 0.0, 2.0));
+    assert_eq!(g.distance_m, 2.0);
+    // Eq. 1: 240/500 · 2 = 0.96, 160/400 · 2 = 0.8.
+    assert_eq!(g.size_m, [0.96, 0.8]);
+    assert_eq!(out[0].p_scale, 1.0);
+}
+
+#[test]
+fn depth_source_picks_the_object_not_the_background() {
+    // An object at 1.5 m filling 40 % of the box (its central part and a bit more), the
+    // background at 4 m in the rest: a median over the whole box would read 4 m.
+    let mut depth = vec![4.0f32; 160 * 120];
+    // Box in depth pixels [40, 30, 120, 90]; object pixels [56, 42, 104, 78] (48x36 of 80x60).
+    for y in 42..78 {
+        for x in 56..104 {
+            depth[y * 160 + x] = 1.5;
+        }
+    }
+    let mut f = filter(depth_config());
+    let out = assess_depth(&mut f, &depth, &[det("cup", 160.0, 120.0, 480.0, 360.0)]).unwrap();
+    let g = out[0].geometry.unwrap();
+    assert_eq!(g.distance_m, 1.5);
+    let whole: Vec<f64> = (30..90)
+        .flat_map(|y| (40..120).map(move |x| (x, y)))
+        .map(|(x, y)| depth[y * 160 + x] as f64)
+        .collect();
+    assert_eq!(median_in_place(&mut whole.clone()), Some(4.0));
+}
+
+#[test]
+fn depth_source_holes_small_boxes_and_missing_depth() {
+    let mut depth = vec![0.0f32; 160 * 120];
+    // Only two valid pixels near the centre, NaN and negative elsewhere in a small box.
+    depth[60 * 160 + 80] = 2.0;
+    depth[60 * 160 + 81] = 2.0;
+    depth[61 * 160 + 80] = f32::NAN;
+    depth[61 * 160 + 81] = -1.0;
+    let mut f = filter(depth_config());
+    let dets = [
+        // Covers depth pixels 78..84 x 58..64: two valid values, under min_points = 3.
+        det("cup", 312.0, 232.0, 336.0, 256.0),
+        // Entirely outside the image.
+        det("cup", 700.0, 500.0, 800.0, 600.0),
+    ];
+    let out = assess_depth(&mut f, &depth, &dets).unwrap();
+    assert!(out.iter().all(|a| a.geometry.is_none()), "{out:?}");
+    // With three valid pixels the small box gets geometry from the whole box (its central
+    // region holds fewer than three).
+    depth[62 * 160 + 82] = 3.0;
+    let out = assess_depth(&mut f, &depth, &dets[..1]).unwrap();
+    let g = out[0].geometry.unwrap();
+    // Median depth 2 (of 2, 2, 3), on the ray through the box centre (324, 244).
+    assert_eq!((g.n_points, g.loc.z), (3, 2.0));
+    assert_eq!(g.loc.x, 4.0 / 500.0 * 2.0);
+    // A frame without depth is an error naming the frame, not a silent fall-back to points.
+    let frame = ArFrame::new(k(), Isometry3::identity(), Gravity::arcore_world()).with_index(9);
+    let upright = UprightView::identity(&frame);
+    let err = f
+        .assess(&ScaleContext::new(&frame, &upright), &dets, &mut Vec::new())
+        .unwrap_err()
+        .to_string();
+    assert!(err.contains("frame 9 has no depth image"), "{err}");
+}
+
+#[test]
+fn the_paper_estimator_is_the_default_and_unchanged() {
+    // The default configuration measures exactly Eq. 1 with d = ‖median‖ (bit for bit).
+    let points = three_points();
+    let mut f = filter(ScaleFilterConfig::default());
+    let out = assess(&mut f, &points, &[det("cup", 280.0, 280.0, 360.0, 300.0)]);
+    let g = out[0].geometry.unwrap();
+    let median = median_point(&points).unwrap();
+    let bbox = BBox::new(280.0, 280.0, 360.0, 300.0).unwrap();
+    assert_eq!(g.distance_m, median.coords.norm());
+    assert_eq!(g.size_m, metric_size(&bbox, &k(), median.coords.norm()));
+    // The other estimators on the same box: depth uses z = 2 instead of ‖(0, 0.25, 2)‖.
+    let mut f = filter(ScaleFilterConfig {
+        size_estimator: SizeEstimator::Depth,
+        ..ScaleFilterConfig::default()
+    });
+    let g = assess(&mut f, &points, &[det("cup", 280.0, 280.0, 360.0, 300.0)])[0]
+        .geometry
+        .unwrap();
+    assert_eq!(g.size_m, metric_size(&bbox, &k(), 2.0));
+}
+
+#[test]
+fn gravity_estimator_reads_gravity_from_the_frame() {
+    // A board 0.5 m wide and 0.4 m tall, 2 m ahead of a level camera (gravity along +y of the
+    // camera): the gravity-aware estimate equals Eq. 1 with d = z, and is exact.
+    let points: Vec<Point3<f64>> = (0..9)
+        .map(|i| Point3::new(-0.2 + 0.05 * i as f64, 0.0, 2.0))
+        .collect();
+    let mut f = filter(ScaleFilterConfig {
+        size_estimator: SizeEstimator::Gravity,
+        apply_penalty: false,
+        ..ScaleFilterConfig::default()
+    });
+    let frame = ArFrame::new(
+        k(),
+        Isometry3::identity(),
+        Gravity::InCamera(Vector3::new(0.0, 9.81, 0.0)),
+    )
+    .with_points(&points);
+    let upright = UprightView::identity(&frame);
+    let mut out = Vec::new();
+    // 0.5 m at 2 m: 125 px wide; 0.4 m: 80 px tall (fy = 400).
+    let dets = [det("cup", 257.5, 200.0, 382.5, 280.0)];
+    f.assess(&ScaleContext::new(&frame, &upright), &dets, &mut out)
+        .unwrap();
+    let [w, h] = out[0].geometry.unwrap().size_m;
+    assert!((w - 0.5).abs() < 1e-12 && (h - 0.4).abs() < 1e-12, "{w} {h}");
 }
