@@ -523,7 +523,10 @@ impl<'f> FrameGeometry<'f> {
     ) -> ardet_core::Result<Self> {
         let up = if config.size_estimator == SizeEstimator::Gravity {
             let g_world = frame.gravity.in_world(&frame.world_from_camera)?;
-            -upright.world_from_camera.rotation.inverse_transform_vector(&g_world)
+            -upright
+                .world_from_camera
+                .rotation
+                .inverse_transform_vector(&g_world)
         } else {
             Vector3::zeros()
         };
@@ -574,7 +577,10 @@ impl<'a> DepthGeometry<'a> {
         let [x0, y0, x1, y1] = rect;
         let (w, h) = (self.view.width(), self.view.height());
         // The depth pixels to visit: the bounding rectangle of the rect's mapped corners.
-        let (mut lo, mut hi) = (Point2::new(f64::MAX, f64::MAX), Point2::new(f64::MIN, f64::MIN));
+        let (mut lo, mut hi) = (
+            Point2::new(f64::MAX, f64::MAX),
+            Point2::new(f64::MIN, f64::MIN),
+        );
         for (x, y) in [(x0, y0), (x1, y0), (x0, y1), (x1, y1)] {
             let p = self.depth_from_box.transform_point(&Point2::new(x, y));
             lo = Point2::new(lo.x.min(p.x), lo.y.min(p.y));

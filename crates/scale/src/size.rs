@@ -119,25 +119,27 @@ const MIN_HORIZONTAL: f64 = 1e-2;
 ///
 /// `bbox` is in the pixels of the camera `intrinsics` describes, `loc` and `up` (unit, against
 /// gravity) in that camera's frame. The object is modelled as lying in the vertical plane
-/// `Π` through `loc` that faces the camera: `Π` contains `up` and the camera's horizontal
-/// axis `h = up × f`, its normal is the optical axis made horizontal,
-/// `f = normalize(ẑ − (ẑ·up)·up)`. A pixel's ray `r(u, v) = K⁻¹·(u, v, 1)` meets `Π` at
-/// `X(u, v) = (loc·f)/(r·f) · r`. Then
+/// `Π` through `loc` that faces the camera: its normal is the optical axis made horizontal,
+/// `f = normalize(ẑ − (ẑ·up)·up)`, so `Π` contains `up` and the horizontal axis
+/// `h = f × up` (pointing right in the image). A pixel's ray `r(u, v) = K⁻¹·(u, v, 1)` meets
+/// `Π` at `X(u, v) = (loc·f)/(r·f) · r`. Then
 ///
 /// - `D_h = |(X(u_c, y0) − X(u_c, y1)) · up|`, `u_c = (x0 + x1)/2`: the vertical distance
 ///   between the rays through the top and bottom edges, where they cross `Π`;
-/// - `D_w = min over y ∈ {y0, y1} of |(X(x1, y) − X(x0, y)) · h|`: the horizontal distance
-///   between the rays through the left and right edges, on the box's top or bottom row,
-///   whichever is smaller.
+/// - `D_w = min_y X(x1, y)·h − max_y X(x0, y)·h` over the box's two rows `y ∈ {y0, y1}`: the
+///   horizontal distance between the rays through the left and right edges, each read on the
+///   row where it lies innermost.
 ///
-/// Why these rows: with roll removed (the upright camera, whose x axis is horizontal), every
-/// horizontal line of `Π` is parallel to the camera's x axis, so it projects onto one image
-/// row. A vertical rectangle in `Π` therefore has its top and bottom edges on the box's top
-/// and bottom rows, exactly; its vertical edges converge towards gravity's vanishing point,
-/// so the box's left and right edges touch the rectangle on its nearer row, the one with the
-/// smaller width in `Π` (on the other row the edge rays pass outside it). So the estimate is
-/// exact for such a rectangle at any pitch — where Eq. 1 over-reads when the top surface of a
-/// low object adds to the box, and under-reads a rectangle seen from above or below.
+/// Why: with roll removed (the upright camera, whose x axis is horizontal), every horizontal
+/// line of `Π` is parallel to the camera's x axis, so it projects onto one image row. A
+/// vertical rectangle in `Π` therefore has its top and bottom edges on the box's top and
+/// bottom rows, exactly. Its vertical edges converge towards gravity's vanishing point, so
+/// the box's left edge touches the rectangle's left edge on one of the two rows and passes
+/// outside it on the other (where the ray meets `Π` further left): the innermost crossing is
+/// the rectangle's edge, and likewise on the right. So the estimate is exact for such a
+/// rectangle at any pitch and any place in the image — where Eq. 1 under-reads a rectangle
+/// seen from above or below. It is a plane model: the top surface of a low, deep object seen
+/// from above still adds to its box (and so to `D_h`), less than to Eq. 1's.
 ///
 /// A dimension is `None` when a ray it needs is parallel to or points away from `Π`
 /// (`r·f ≤ 0`, or an intersection behind the camera), and both are `None` when the camera
@@ -163,15 +165,16 @@ pub fn gravity_aware_size(
     let z = Vector3::z();
     let forward = z - up * z.dot(up);
     let norm = forward.norm();
-    if !(norm > MIN_HORIZONTAL) {
+    // NaN components (a corrupt `up`) fail this too.
+    if norm.is_nan() || norm <= MIN_HORIZONTAL {
         return [None, None];
     }
     let forward = forward / norm;
     let plane_offset = loc.coords.dot(&forward);
-    if !(plane_offset > 0.0) {
+    if plane_offset.is_nan() || plane_offset <= 0.0 {
         return [None, None];
     }
-    let horizontal = up.cross(&forward);
+    let horizontal = forward.cross(up);
     let hit = |u: f64, v: f64| -> Option<Vector3<f64>> {
         let ray = Vector3::new(
             (u - intrinsics.cx) / intrinsics.fx,
@@ -187,13 +190,15 @@ pub fn gravity_aware_size(
         (Some(top), Some(bottom)) => Some((top - bottom).dot(up).abs()),
         _ => None,
     };
-    let width_at = |v: f64| match (hit(bbox.x0, v), hit(bbox.x1, v)) {
-        (Some(left), Some(right)) => Some((right - left).dot(&horizontal).abs()),
+    let along = |u: f64, v: f64| hit(u, v).map(|x| x.dot(&horizontal));
+    let width = match (
+        along(bbox.x0, bbox.y0),
+        along(bbox.x0, bbox.y1),
+        along(bbox.x1, bbox.y0),
+        along(bbox.x1, bbox.y1),
+    ) {
+        (Some(l0), Some(l1), Some(r0), Some(r1)) => Some((r0.min(r1) - l0.max(l1)).abs()),
         _ => None,
-    };
-    let width = match (width_at(bbox.y0), width_at(bbox.y1)) {
-        (Some(a), Some(b)) => Some(a.min(b)),
-        (a, b) => a.or(b),
     };
     [width, height]
 }

@@ -21,6 +21,7 @@
 mod lines;
 mod paper;
 pub(crate) mod plot;
+mod scatter;
 
 use std::path::{Path, PathBuf};
 
@@ -31,6 +32,7 @@ use crate::error::{Error, Result};
 pub use lines::{LINE_PLOT_SIZE, Series, write_line_plot};
 pub use paper::{PAPER_ROWS, PaperRow, paper_rows};
 use plot::{Axes, BLACK, Canvas, DARK, PALETTE};
+pub use scatter::{SCATTER_PANEL_SIZE, ScatterPanel, ScatterSeries, write_log_scatter};
 
 /// The image frame a configuration is scored in.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]

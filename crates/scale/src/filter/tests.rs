@@ -798,5 +798,8 @@ fn gravity_estimator_reads_gravity_from_the_frame() {
     f.assess(&ScaleContext::new(&frame, &upright), &dets, &mut out)
         .unwrap();
     let [w, h] = out[0].geometry.unwrap().size_m;
-    assert!((w - 0.5).abs() < 1e-12 && (h - 0.4).abs() < 1e-12, "{w} {h}");
+    assert!(
+        (w - 0.5).abs() < 1e-12 && (h - 0.4).abs() < 1e-12,
+        "{w} {h}"
+    );
 }

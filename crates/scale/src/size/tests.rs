@@ -48,7 +48,9 @@ fn a_vertical_board_seen_from_above() {
     let corners = [-0.5, 0.5].map(|a| [-1.5, -0.75].map(|b| at(a, b, 2.0)));
     let bbox = box_of(corners.as_flattened());
     close(
-        [bbox.x0, bbox.y0, bbox.x1, bbox.y1][..2].try_into().unwrap(),
+        [bbox.x0, bbox.y0, bbox.x1, bbox.y1][..2]
+            .try_into()
+            .unwrap(),
         [191.4351, 12.7273],
         1e-4,
     );
@@ -131,11 +133,13 @@ fn undefined_planes_fall_back_to_the_paper() {
     let (s, c) = 80f64.to_radians().sin_cos();
     let up = Vector3::new(0.0, -c, -s);
     let high = BBox::new(270.0, 190.0, 370.0, 2000.0).unwrap();
-    let [w, h] = gravity_aware_size(&high, &k(), &loc, &up);
-    assert!(h.is_none(), "{h:?}");
-    assert!(w.is_some());
+    // Both dimensions need a ray through the bottom row: both fall back to Eq. 1.
+    assert_eq!(gravity_aware_size(&high, &k(), &loc, &up), [None, None]);
     let est = estimate_size(SizeEstimator::Gravity, &high, &k(), &loc, &up);
-    assert_eq!(est[1], metric_size(&high, &k(), loc.coords.norm())[1]);
+    assert_eq!(est, metric_size(&high, &k(), loc.coords.norm()));
+    // A box high in the same image is measured.
+    let top = BBox::new(270.0, 100.0, 370.0, 300.0).unwrap();
+    assert!(gravity_aware_size(&top, &k(), &loc, &up).iter().all(Option::is_some));
     // A NaN up vector never produces a size.
     let nan = Vector3::new(f64::NAN, 0.0, 0.0);
     assert_eq!(gravity_aware_size(&bbox, &k(), &loc, &nan), [None, None]);
@@ -150,7 +154,12 @@ fn names_parse_and_print() {
     for g in GeometrySource::ALL {
         assert_eq!(g.name().parse::<GeometrySource>(), Ok(g));
     }
-    assert!("euclid".parse::<SizeEstimator>().unwrap_err().contains("paper"));
+    assert!(
+        "euclid"
+            .parse::<SizeEstimator>()
+            .unwrap_err()
+            .contains("paper")
+    );
     assert_eq!(SizeEstimator::default(), SizeEstimator::Paper);
     assert_eq!(GeometrySource::default(), GeometrySource::Points);
 }
