@@ -7,6 +7,7 @@ use ardet_orient::{Canvas, upright_view};
 use nalgebra::{Point3, Vector3};
 use rayon::prelude::*;
 
+use crate::depth::{DepthConfig, DepthSensor};
 use crate::error::{Result, config_err};
 use crate::furniture::{FurnitureLibrary, fixture_dir};
 use crate::groundtruth::{GtConfig, GtScratch, instances};
@@ -14,7 +15,8 @@ use crate::raster::{Renderer, Scene};
 use crate::rng::{SynthRng, mix64};
 use crate::room::{Room, RoomConfig};
 use crate::session::{
-    FrameGt, FrameTruth, ObjectInfo, RgbImage, Session, SessionFrame, image_file_name,
+    FrameGt, FrameTruth, ObjectInfo, RgbImage, Session, SessionFrame, depth_file_name,
+    image_file_name,
 };
 use crate::trajectory::{self, TrajectoryConfig};
 use crate::vio::{Drift, RayScene, VioConfig, noisy_gravity, sample_points};
@@ -115,6 +117,11 @@ pub struct SynthConfig {
     pub render: RenderConfig,
     /// Ground truth.
     pub gt: GtConfig,
+    /// A depth sensor (ARCore Depth API / ARKit LiDAR `sceneDepth`), `None` for none (the
+    /// default): when set, every frame gets a metric depth map ([`crate::depth`]), sampled
+    /// from the colour render's z-buffer; nothing else in the session changes.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub depth: Option<DepthConfig>,
 }
 
 /// Generates one session (loading the furniture library first).
@@ -146,6 +153,9 @@ pub fn generate_session_with(
 ) -> Result<Session> {
     config.vio.validate()?;
     let k = config.render.intrinsics()?;
+    if let Some(d) = &config.depth {
+        d.validate()?;
+    }
     let room = Room::generate(seed, library, &config.room)?;
     let poses = trajectory::generate(seed, &room, &config.trajectory)?;
     let scene = Scene::from_room(&room);
@@ -154,6 +164,7 @@ pub fn generate_session_with(
     let mut drift = Drift::new();
     let mut renderer = Renderer::default();
     let mut scratch = GtScratch::default();
+    let mut depth_sensor = DepthSensor::default();
     let mut gt_original = Vec::with_capacity(poses.len());
     let mut gt_upright = Vec::with_capacity(poses.len());
     let mut frames = Vec::with_capacity(poses.len());
@@ -183,8 +194,13 @@ pub fn generate_session_with(
         previous_view_roll = view_roll;
         let centre = Point3::from(true_pose.translation.vector);
 
-        // Original view: ids (+ shading when images are on), GT, RGB.
+        // Original view: ids (+ shading when images are on), GT, RGB, depth map.
         renderer.render(&scene, &k, &true_pose, config.render.images);
+        // The depth map reuses this render's z-buffer (colour resolution): no extra pass.
+        let depth = match &config.depth {
+            Some(d) => Some(depth_sensor.capture(d, &k, &renderer.inv_depth, seed, i as u64)?),
+            None => None,
+        };
         let mut inst = Vec::new();
         instances(
             &renderer,
@@ -257,6 +273,8 @@ pub fn generate_session_with(
             points_in_world: points,
             image_path: image.as_ref().map(|_| image_file_name(i as u64)),
             image,
+            depth_path: depth.as_ref().map(|_| depth_file_name(i as u64)),
+            depth,
             truth: Some(FrameTruth {
                 world_from_camera: true_pose,
                 vio_from_true,
@@ -283,6 +301,7 @@ pub fn generate_session_with(
         intrinsics: k,
         seed: Some(seed),
         room_size_m: Some(room.size_m),
+        dataset: None,
         frames,
         gt_original: Some(gt_original),
         gt_upright: Some(gt_upright),
@@ -441,6 +460,51 @@ mod tests {
                 "{px:?}"
             );
         }
+    }
+
+    #[test]
+    fn depth_none_leaves_sessions_unchanged_and_depth_adds_only_depth() {
+        let config = small_config(false);
+        assert_eq!(config.depth, None);
+        let a = generate_session(5, &config).unwrap();
+        let b = generate_session(5, &config).unwrap();
+        assert_eq!(a, b);
+        assert!(
+            a.frames
+                .iter()
+                .all(|f| f.depth.is_none() && f.depth_path.is_none())
+        );
+        // A written session without depth has no depth folder and no depth field.
+        let tmp = tempfile::tempdir().unwrap();
+        a.write(tmp.path()).unwrap();
+        assert!(!tmp.path().join("depth").exists());
+        let lines = std::fs::read_to_string(tmp.path().join("frames.jsonl")).unwrap();
+        assert!(!lines.contains("\"depth\""));
+        // With depth on, every frame has a map, and removing it gives the session without:
+        // the depth streams draw nothing from the other models' streams.
+        let with = SynthConfig {
+            depth: Some(DepthConfig::default()),
+            ..config.clone()
+        };
+        let mut d = generate_session(5, &with).unwrap();
+        for f in &mut d.frames {
+            let map = f.depth.take().unwrap();
+            assert_eq!((map.intrinsics.width, map.intrinsics.height), (160, 120));
+            assert_eq!(f.depth_path.take(), Some(depth_file_name(f.index)));
+        }
+        assert_eq!(d, a);
+        // A bad depth configuration is rejected.
+        let bad = SynthConfig {
+            depth: Some(DepthConfig {
+                dropout: -0.1,
+                ..DepthConfig::default()
+            }),
+            ..config
+        };
+        assert!(matches!(
+            generate_session(5, &bad),
+            Err(crate::SynthError::Config { .. })
+        ));
     }
 
     #[test]

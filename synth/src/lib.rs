@@ -12,7 +12,10 @@
 //!    a real phone path;
 //! 3. VIO output ([`vio`]): drifting pose, noisy gravity, 100–500 sparse points a frame from
 //!    parry3d ray casts, expressed in the drifting world;
-//! 4. renders ([`raster`]): a z-buffer rasteriser for ids (cheap) and RGB (optional);
+//! 4. renders ([`raster`]): a z-buffer rasteriser for ids (cheap) and RGB (optional), and
+//!    optionally ([`generate::SynthConfig::depth`]) a phone-like metric depth map per frame
+//!    ([`depth`]: ARCore Depth API / LiDAR resolution, range, distance-dependent noise,
+//!    holes at depth edges and random dropouts), sampled from the same z-buffer;
 //! 5. ground truth ([`groundtruth`], [`GtInstance`], [`coco`]) for the original view and for
 //!    the true upright virtual view of `ardet-orient`;
 //! 6. the session format ([`session`]) shared with real recordings.
@@ -43,6 +46,7 @@
 #![deny(missing_docs)]
 
 pub mod coco;
+pub mod depth;
 pub mod detections;
 pub mod error;
 pub mod furniture;

@@ -4,26 +4,41 @@
 //! A session folder holds:
 //! - `session.json`: `{"format": "ardet-session", "version": 1, "intrinsics": {fx, fy, cx,
 //!   cy, width, height}, "image_size": [w, h], "conventions": {...}, "n_frames", optional
-//!   "seed", "room_size_m", "objects"}`;
+//!   "seed", "room_size_m", "dataset", "objects"}`. `dataset` names where a real recording
+//!   comes from (e.g. `"sunrgbd"`, `"scannet"`); synthetic sessions have none;
 //! - `frames.jsonl`: one JSON object per line and frame: `index`, `timestamp_s`,
 //!   `world_from_camera` as `{"rotation_xyzw": [x, y, z, w], "translation_m": [x, y, z]}` (a
 //!   unit quaternion and the camera centre; OpenCV camera; the VIO estimate), `gravity` as
 //!   `{"in_camera": [x, y, z]}` or `{"in_world": [x, y, z]}` (unit, pointing down),
 //!   `points_in_world` as `[[x, y, z], ...]` (metres, same world as the pose), `image`
-//!   (path relative to the folder, or null), and for synthetic sessions `truth` (true pose,
-//!   drift, true roll θ and gravity, upright view intrinsics, hold mode);
-//! - `images/NNNNNN.png` (RGB8), when rendered;
+//!   (path relative to the folder, or null), optional `depth` (absent or null when the frame
+//!   has no depth map, else `{"path": "depth/NNNNNN.png", "intrinsics": {fx, fy, cx, cy,
+//!   width, height}}`: the depth camera's `K_d` and size, same pose as the colour camera), and
+//!   for synthetic sessions `truth` (true pose, drift, true roll θ and gravity, upright view
+//!   intrinsics, hold mode);
+//! - `images/NNNNNN.png` (RGB8), when rendered; imported real sessions keep their JPEGs
+//!   (`images/NNNNNN.jpg`; [`read_png`] recognises the format by content);
+//! - `depth/NNNNNN.png`, when a frame has a depth map: a 16-bit greyscale PNG of depth along
+//!   the optical axis in millimetres, rounded to the nearest millimetre; `0` is a hole (no
+//!   depth; also written for non-finite or non-positive values and for depths above
+//!   65.535 m, which 16 bits cannot hold). Its size must equal the declared
+//!   `depth.intrinsics` width and height. Depth is geometry, like the points: [`Session::read`]
+//!   always loads it;
 //! - `gt_original.json`, `gt_upright.json`: COCO instances (see [`crate::coco`]), optional;
 //! - `detections.jsonl`: a detector's output per frame and view, optional (see
 //!   [`crate::detections`]; `ardet synth --detections` writes the simulated detector's).
 //!
 //! Readers reject a wrong format name or version, a truncated line, a missing field, a
 //! non-finite or ill-typed number, naming the file, the line and the field.
+//!
+//! Paths inside a session (`image`, `depth.path`) are relative to the session folder, use
+//! `/` separators and may not be absolute or contain `..`: a session file never reaches
+//! outside its folder. Both the reader and the writer refuse other paths.
 
 use std::io::{BufRead, Write};
 use std::path::{Path, PathBuf};
 
-use ardet_core::{ArFrame, Category, Gravity, ImageView, Intrinsics};
+use ardet_core::{ArFrame, Category, DepthView, Gravity, ImageView, Intrinsics};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde_json::{Value, json};
 
@@ -51,6 +66,24 @@ impl RgbImage {
     /// A borrowed view for [`ArFrame`].
     pub fn view(&self) -> Result<ImageView<'_>> {
         Ok(ImageView::rgb8(&self.data, self.width, self.height)?)
+    }
+}
+
+/// A metric depth map registered to a frame's colour camera (same pose, own intrinsics).
+#[derive(Debug, Clone, PartialEq)]
+pub struct DepthMap {
+    /// The depth camera's intrinsics `K_d`; its width and height are the map's size.
+    pub intrinsics: Intrinsics,
+    /// `width · height` values, row-major: metres along the optical axis (camera `z`),
+    /// `0` = hole (no depth).
+    pub data_m: Vec<f32>,
+}
+
+impl DepthMap {
+    /// A borrowed view for [`ArFrame::with_depth`] (fails when the buffer length does not
+    /// match the intrinsics' size).
+    pub fn view(&self) -> Result<DepthView<'_>> {
+        Ok(DepthView::new(&self.data_m, self.intrinsics)?)
     }
 }
 
@@ -95,12 +128,17 @@ pub struct SessionFrame {
     pub image_path: Option<String>,
     /// The image, when loaded or rendered.
     pub image: Option<RgbImage>,
+    /// Depth map path relative to the session folder (written as
+    /// [`depth_file_name`] when `depth` is set and this is `None`).
+    pub depth_path: Option<String>,
+    /// The depth map, when the frame has one (always loaded by [`Session::read`]).
+    pub depth: Option<DepthMap>,
     /// Simulator truth (synthetic sessions only).
     pub truth: Option<FrameTruth>,
 }
 
 impl SessionFrame {
-    /// The [`ArFrame`] of this frame (borrowing its points and image, if present).
+    /// The [`ArFrame`] of this frame (borrowing its points, image and depth map, if present).
     pub fn ar_frame(&self, intrinsics: &Intrinsics) -> Result<ArFrame<'_>> {
         let mut f = ArFrame::new(*intrinsics, self.world_from_camera, self.gravity)
             .with_index(self.index)
@@ -108,6 +146,9 @@ impl SessionFrame {
             .with_points(&self.points_in_world);
         if let Some(img) = &self.image {
             f = f.with_image(img.view()?);
+        }
+        if let Some(depth) = &self.depth {
+            f = f.with_depth(depth.view()?);
         }
         Ok(f)
     }
@@ -156,13 +197,42 @@ pub struct Session {
     pub gt_original: Option<Vec<FrameGt>>,
     /// Ground truth of the true upright views, one per frame.
     pub gt_upright: Option<Vec<FrameGt>>,
-    /// The room's objects (synthetic sessions).
+    /// The room's objects (synthetic sessions; imported real sessions list their annotated
+    /// objects).
     pub objects: Vec<ObjectInfo>,
+    /// Where a real recording comes from (`"sunrgbd"`, `"scannet"`, …); `None` for synthetic
+    /// sessions.
+    pub dataset: Option<String>,
 }
 
 /// The image file name of frame `index`.
 pub fn image_file_name(index: u64) -> String {
     format!("images/{index:06}.png")
+}
+
+/// The depth map file name of frame `index`.
+pub fn depth_file_name(index: u64) -> String {
+    format!("depth/{index:06}.png")
+}
+
+/// Why `rel` is not a safe path inside a session folder (relative, `/`-separated, no `..`,
+/// not absolute, not empty), or `None` when it is.
+pub fn unsafe_relative_path(rel: &str) -> Option<&'static str> {
+    use std::path::Component;
+    if rel.is_empty() {
+        return Some("empty path");
+    }
+    if rel.starts_with('/') || rel.contains('\\') || rel.contains(':') {
+        return Some("absolute or not a '/'-separated relative path");
+    }
+    for c in Path::new(rel).components() {
+        match c {
+            Component::ParentDir => return Some("contains a '..' component"),
+            Component::RootDir | Component::Prefix(_) => return Some("absolute path"),
+            Component::CurDir | Component::Normal(_) => {}
+        }
+    }
+    None
 }
 
 fn pose_json(field: &str, p: &Isometry3<f64>) -> Result<Value> {
@@ -212,6 +282,9 @@ impl SessionFrame {
             check_finite_all(&format!("points_in_world[{i}]"), p.coords.as_slice())?;
             pts.push(json!([p.x, p.y, p.z]));
         }
+        if let Some(rel) = &self.image_path {
+            check_safe_path("image", rel)?;
+        }
         let mut v = json!({
             "index": self.index,
             "timestamp_s": self.timestamp_s,
@@ -220,6 +293,22 @@ impl SessionFrame {
             "points_in_world": pts,
             "image": self.image_path,
         });
+        match (&self.depth, &self.depth_path) {
+            (Some(d), _) => {
+                let rel = self.depth_file();
+                check_safe_path("depth.path", &rel)?;
+                v["depth"] = json!({"path": rel, "intrinsics": intrinsics_json(&d.intrinsics)});
+            }
+            (None, Some(_)) => {
+                return Err(SynthError::Format {
+                    path: PathBuf::new(),
+                    line: 0,
+                    field: "depth".into(),
+                    reason: "depth_path is set but the depth map is not — refusing to write".into(),
+                });
+            }
+            (None, None) => {}
+        }
         if let Some(t) = &self.truth {
             check_finite_all("truth.roll_rad", &[t.roll_rad])?;
             check_finite_all("truth.upright_roll_rad", &[t.upright_roll_rad])?;
@@ -235,6 +324,27 @@ impl SessionFrame {
             });
         }
         Ok(v.to_string())
+    }
+}
+
+impl SessionFrame {
+    /// The depth file this frame writes: `depth_path`, or [`depth_file_name`] of its index.
+    fn depth_file(&self) -> String {
+        self.depth_path
+            .clone()
+            .unwrap_or_else(|| depth_file_name(self.index))
+    }
+}
+
+fn check_safe_path(field: &str, rel: &str) -> Result<()> {
+    match unsafe_relative_path(rel) {
+        None => Ok(()),
+        Some(why) => Err(SynthError::Format {
+            path: PathBuf::new(),
+            line: 0,
+            field: field.to_owned(),
+            reason: format!("{rel:?}: {why} (session paths stay inside the session folder)"),
+        }),
     }
 }
 
@@ -259,6 +369,9 @@ impl Session {
         if let Some(seed) = self.seed {
             v["seed"] = json!(seed);
         }
+        if let Some(d) = &self.dataset {
+            v["dataset"] = json!(d);
+        }
         if let Some(s) = self.room_size_m {
             check_finite_all("room_size_m", &s)?;
             v["room_size_m"] = json!(s);
@@ -282,7 +395,8 @@ impl Session {
     }
 
     /// Writes the session folder (created if needed): `session.json`, `frames.jsonl`, the
-    /// images of frames that hold one (as PNG), and the COCO ground truth when present.
+    /// images of frames that hold one (as PNG), their depth maps (16-bit PNG, millimetres),
+    /// and the COCO ground truth when present.
     /// Deterministic: the same session gives the same bytes.
     pub fn write(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
@@ -311,6 +425,9 @@ impl Session {
             if let (Some(img), Some(rel)) = (&f.image, &f.image_path) {
                 write_png(&dir.join(rel), img)?;
             }
+            if let Some(d) = &f.depth {
+                write_depth_png(&dir.join(f.depth_file()), d)?;
+            }
         }
         if let Some(gt) = &self.gt_original {
             crate::coco::write(&dir.join("gt_original.json"), gt, self, "original")?;
@@ -322,7 +439,8 @@ impl Session {
     }
 
     /// Reads a session folder. Images are loaded when `load_images` (else only their paths);
-    /// the COCO ground truth is read when present.
+    /// depth maps are always loaded (they are geometry, like the points); the COCO ground
+    /// truth is read when present.
     pub fn read(dir: &Path, load_images: bool) -> Result<Session> {
         let hp = dir.join("session.json");
         let text = std::fs::read_to_string(&hp).map_err(io_err(&hp))?;
@@ -347,6 +465,10 @@ impl Session {
         }
         let intrinsics = c.intrinsics(c.get(&root, "", "intrinsics")?, "intrinsics")?;
         let seed = root.get("seed").map(|v| c.u64(v, "seed")).transpose()?;
+        let dataset = match root.get("dataset") {
+            None | Some(Value::Null) => None,
+            Some(v) => Some(c.str(v, "dataset")?.to_owned()),
+        };
         let room_size_m = root
             .get("room_size_m")
             .map(|v| c.vec_n::<3>(v, "room_size_m"))
@@ -393,6 +515,10 @@ impl Session {
             if load_images && let Some(rel) = &frame.image_path {
                 frame.image = Some(read_png(&dir.join(rel))?);
             }
+            if let Some((rel, k)) = c.depth_decl(&v)? {
+                frame.depth = Some(c.depth_map(dir, &rel, k)?);
+                frame.depth_path = Some(rel);
+            }
             frames.push(frame);
         }
         let n_frames = c.u64(c.get(&root, "", "n_frames")?, "n_frames")?;
@@ -423,6 +549,7 @@ impl Session {
             gt_original: gt("gt_original.json")?,
             gt_upright: gt("gt_upright.json")?,
             objects,
+            dataset,
         })
     }
 }
@@ -489,13 +616,86 @@ pub fn write_png_small(path: &Path, img: &RgbImage) -> Result<()> {
         .map_err(|e| bad(e.to_string()))
 }
 
-/// Decodes a PNG (or JPEG) into RGB8.
-pub fn read_png(path: &Path) -> Result<RgbImage> {
-    let img = image::open(path)
+/// Encodes a depth map as a 16-bit greyscale PNG of millimetres (deterministic bytes): each
+/// value rounded to the nearest millimetre; holes, non-finite and non-positive values, and
+/// depths above 65.535 m (which 16 bits cannot hold) are written as `0`.
+pub fn write_depth_png(path: &Path, depth: &DepthMap) -> Result<()> {
+    if let Some(parent) = path.parent() {
+        std::fs::create_dir_all(parent).map_err(io_err(parent))?;
+    }
+    let (w, h) = (depth.intrinsics.width, depth.intrinsics.height);
+    let mm: Vec<u16> = depth.data_m.iter().map(|&z| depth_to_mm(z)).collect();
+    let buf =
+        image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(w, h, mm).ok_or_else(|| {
+            SynthError::Image {
+                path: path.to_path_buf(),
+                reason: format!(
+                    "depth buffer holds {} values, {w}x{h} needs {}",
+                    depth.data_m.len(),
+                    w as usize * h as usize
+                ),
+            }
+        })?;
+    buf.save_with_format(path, image::ImageFormat::Png)
         .map_err(|e| SynthError::Image {
             path: path.to_path_buf(),
             reason: e.to_string(),
-        })?
+        })
+}
+
+/// Millimetres of a depth in metres as [`write_depth_png`] stores it (`0` = hole).
+pub fn depth_to_mm(z_m: f32) -> u16 {
+    if !(z_m.is_finite() && z_m > 0.0) {
+        return 0;
+    }
+    let mm = (z_m as f64 * 1000.0).round();
+    if mm > u16::MAX as f64 { 0 } else { mm as u16 }
+}
+
+/// Decodes a depth PNG written by [`write_depth_png`]: `(width, height, metres)`; refuses
+/// anything but 16-bit greyscale.
+pub fn read_depth_png(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
+    use image::ImageDecoder as _;
+    let bad = |reason: String| SynthError::Image {
+        path: path.to_path_buf(),
+        reason,
+    };
+    let file = std::fs::File::open(path).map_err(io_err(path))?;
+    let decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(file))
+        .map_err(|e| bad(e.to_string()))?;
+    if decoder.color_type() != image::ColorType::L16 {
+        return Err(bad(format!(
+            "a depth map must be a 16-bit greyscale PNG, this one is {:?}",
+            decoder.color_type()
+        )));
+    }
+    let (w, h) = decoder.dimensions();
+    let img = image::DynamicImage::from_decoder(decoder).map_err(|e| bad(e.to_string()))?;
+    let image::DynamicImage::ImageLuma16(buf) = img else {
+        return Err(bad("a depth map must be a 16-bit greyscale PNG".into()));
+    };
+    Ok((
+        w,
+        h,
+        buf.into_raw()
+            .into_iter()
+            .map(|mm| mm as f32 / 1000.0)
+            .collect(),
+    ))
+}
+
+/// Decodes a PNG or JPEG (recognised by its content, not its extension) into RGB8.
+pub fn read_png(path: &Path) -> Result<RgbImage> {
+    let bad = |e: image::ImageError| SynthError::Image {
+        path: path.to_path_buf(),
+        reason: e.to_string(),
+    };
+    let img = image::ImageReader::open(path)
+        .map_err(io_err(path))?
+        .with_guessed_format()
+        .map_err(io_err(path))?
+        .decode()
+        .map_err(bad)?
         .to_rgb8();
     Ok(RgbImage {
         width: img.width(),
@@ -627,6 +827,54 @@ impl Ctx<'_> {
         ))
     }
 
+    /// The `depth` declaration of a frame line: `(path, K_d)`, `None` when absent or null.
+    fn depth_decl(&self, v: &Value) -> Result<Option<(String, Intrinsics)>> {
+        let d = match v.get("depth") {
+            None | Some(Value::Null) => return Ok(None),
+            Some(d) => d,
+        };
+        let rel = self.str(self.get(d, "depth", "path")?, "depth.path")?;
+        self.safe_path(rel, "depth.path")?;
+        let k = self.intrinsics(self.get(d, "depth", "intrinsics")?, "depth.intrinsics")?;
+        Ok(Some((rel.to_owned(), k)))
+    }
+
+    /// Loads a declared depth map, checking its size against the declared intrinsics.
+    fn depth_map(&self, dir: &Path, rel: &str, k: Intrinsics) -> Result<DepthMap> {
+        let p = dir.join(rel);
+        let (w, h, data_m) = read_depth_png(&p).map_err(|e| match e {
+            SynthError::Image { reason, .. } => self.err("depth.path", format!("{rel}: {reason}")),
+            SynthError::Io { source, .. } => self.err("depth.path", format!("{rel}: {source}")),
+            other => other,
+        })?;
+        if w != k.width {
+            return Err(self.err(
+                "depth.intrinsics.width",
+                format!("{rel} is {w} px wide, the frame declares {}", k.width),
+            ));
+        }
+        if h != k.height {
+            return Err(self.err(
+                "depth.intrinsics.height",
+                format!("{rel} is {h} px high, the frame declares {}", k.height),
+            ));
+        }
+        Ok(DepthMap {
+            intrinsics: k,
+            data_m,
+        })
+    }
+
+    fn safe_path(&self, rel: &str, field: &str) -> Result<()> {
+        match unsafe_relative_path(rel) {
+            None => Ok(()),
+            Some(why) => Err(self.err(
+                field,
+                format!("{rel:?}: {why} (session paths stay inside the session folder)"),
+            )),
+        }
+    }
+
     fn frame(&self, v: &Value) -> Result<SessionFrame> {
         let index = self.u64(self.get(v, "", "index")?, "index")?;
         let timestamp_s = self.f64(self.get(v, "", "timestamp_s")?, "timestamp_s")?;
@@ -665,7 +913,11 @@ impl Ctx<'_> {
         }
         let image_path = match v.get("image") {
             None | Some(Value::Null) => None,
-            Some(x) => Some(self.str(x, "image")?.to_owned()),
+            Some(x) => {
+                let rel = self.str(x, "image")?;
+                self.safe_path(rel, "image")?;
+                Some(rel.to_owned())
+            }
         };
         let truth = match v.get("truth") {
             None | Some(Value::Null) => None,
@@ -710,6 +962,8 @@ impl Ctx<'_> {
             points_in_world,
             image_path,
             image: None,
+            depth_path: None,
+            depth: None,
             truth,
         })
     }
@@ -844,6 +1098,191 @@ mod tests {
         assert!(e.contains("n_frames"), "{e}");
         let e = broken(|d| std::fs::remove_file(d.join("session.json")).unwrap());
         assert!(e.contains("session.json"), "{e}");
+    }
+
+    fn with_depth(mut s: Session) -> Session {
+        let k = Intrinsics::new(8.0, 8.0, 8.0, 6.0, 16, 12).unwrap();
+        let mut data_m: Vec<f32> = (0..16 * 12).map(|i| 0.3 + i as f32 * 0.0437).collect();
+        data_m[0] = 0.0; // hole
+        data_m[1] = f32::NAN; // hole
+        data_m[2] = 70.0; // beyond 65.535 m: written as a hole
+        data_m[3] = 65.535; // the largest value that fits
+        data_m[4] = 0.0004; // rounds to 0 mm: a hole
+        s.frames[0].depth = Some(DepthMap {
+            intrinsics: k,
+            data_m,
+        });
+        s.dataset = Some("test".into());
+        s
+    }
+
+    #[test]
+    fn depth_maps_round_trip_to_the_millimetre() {
+        let s = with_depth(small());
+        let tmp = tempfile::tempdir().unwrap();
+        s.write(tmp.path()).unwrap();
+        let line = std::fs::read_to_string(tmp.path().join("frames.jsonl")).unwrap();
+        assert!(line.contains(r#""depth":{"intrinsics":{"#), "{line}");
+        assert!(tmp.path().join("depth/000000.png").exists());
+        let back = Session::read(tmp.path(), false).unwrap();
+        assert_eq!(back.dataset.as_deref(), Some("test"));
+        let (a, b) = (
+            back.frames[0].depth.as_ref().unwrap(),
+            s.frames[0].depth.as_ref().unwrap(),
+        );
+        assert_eq!(a.intrinsics, b.intrinsics);
+        assert_eq!(
+            back.frames[0].depth_path.as_deref(),
+            Some("depth/000000.png")
+        );
+        assert_eq!(&a.data_m[..5], &[0.0, 0.0, 0.0, 65.535, 0.0]);
+        for (x, y) in a.data_m.iter().zip(&b.data_m).skip(5) {
+            assert!((x - y).abs() <= 0.0005 + 1e-6, "{x} vs {y}");
+        }
+        assert!(back.frames[1].depth.is_none() && back.frames[1].depth_path.is_none());
+        let f = back.frames[0].ar_frame(&back.intrinsics).unwrap();
+        assert_eq!(f.depth.unwrap().width(), 16);
+        // Deterministic bytes.
+        let tmp2 = tempfile::tempdir().unwrap();
+        s.write(tmp2.path()).unwrap();
+        for name in ["depth/000000.png", "frames.jsonl", "session.json"] {
+            assert_eq!(
+                std::fs::read(tmp.path().join(name)).unwrap(),
+                std::fs::read(tmp2.path().join(name)).unwrap(),
+                "{name}"
+            );
+        }
+    }
+
+    #[test]
+    fn a_depth_png_of_the_wrong_size_or_type_is_rejected() {
+        let tmp = tempfile::tempdir().unwrap();
+        with_depth(small()).write(tmp.path()).unwrap();
+        let p = tmp.path().join("depth/000000.png");
+        let k = Intrinsics::new(8.0, 8.0, 8.0, 6.0, 15, 12).unwrap();
+        write_depth_png(
+            &p,
+            &DepthMap {
+                intrinsics: k,
+                data_m: vec![1.0; 15 * 12],
+            },
+        )
+        .unwrap();
+        let e = Session::read(tmp.path(), false).unwrap_err().to_string();
+        assert!(
+            e.contains("frames.jsonl:1")
+                && e.contains("depth.intrinsics.width")
+                && e.contains("15"),
+            "{e}"
+        );
+        let k = Intrinsics::new(8.0, 8.0, 8.0, 6.0, 16, 11).unwrap();
+        write_depth_png(
+            &p,
+            &DepthMap {
+                intrinsics: k,
+                data_m: vec![1.0; 16 * 11],
+            },
+        )
+        .unwrap();
+        let e = Session::read(tmp.path(), false).unwrap_err().to_string();
+        assert!(
+            e.contains("frames.jsonl:1") && e.contains("depth.intrinsics.height"),
+            "{e}"
+        );
+        write_png(
+            &p,
+            &RgbImage {
+                width: 16,
+                height: 12,
+                data: vec![0; 3 * 16 * 12],
+            },
+        )
+        .unwrap();
+        let e = Session::read(tmp.path(), false).unwrap_err().to_string();
+        assert!(
+            e.contains("frames.jsonl:1") && e.contains("depth.path") && e.contains("16-bit"),
+            "{e}"
+        );
+        std::fs::remove_file(&p).unwrap();
+        let e = Session::read(tmp.path(), false).unwrap_err().to_string();
+        assert!(
+            e.contains("frames.jsonl:1") && e.contains("depth.path"),
+            "{e}"
+        );
+    }
+
+    #[test]
+    fn paths_outside_the_session_folder_are_rejected() {
+        for bad in [
+            "../x.png",
+            "images/../../x.png",
+            "/etc/x.png",
+            "C:/x.png",
+            "",
+        ] {
+            let e = broken(|d| {
+                edit_line(d, 2, |l| {
+                    l.replacen("\"images/000001.png\"", &format!("{bad:?}"), 1)
+                })
+            });
+            assert!(
+                e.contains("frames.jsonl:2") && e.contains("image"),
+                "{bad}: {e}"
+            );
+        }
+        let e = broken(|d| {
+            write_depth_png(
+                &d.join("depth/000000.png"),
+                &DepthMap {
+                    intrinsics: Intrinsics::new(8.0, 8.0, 8.0, 6.0, 16, 12).unwrap(),
+                    data_m: vec![1.0; 16 * 12],
+                },
+            )
+            .unwrap();
+            edit_line(d, 1, |l| {
+                l.replacen(
+                    "\"image\":",
+                    r#""depth":{"path":"../depth/000000.png","intrinsics":{"fx":8.0,"fy":8.0,"cx":8.0,"cy":6.0,"width":16,"height":12}},"image":"#,
+                    1,
+                )
+            })
+        });
+        assert!(
+            e.contains("frames.jsonl:1") && e.contains("depth.path") && e.contains(".."),
+            "{e}"
+        );
+        // The writer refuses them too.
+        let mut s = small();
+        s.frames[1].image_path = Some("../escape.png".into());
+        let tmp = tempfile::tempdir().unwrap();
+        let e = s.write(tmp.path()).unwrap_err().to_string();
+        assert!(e.contains("frames.jsonl:2") && e.contains("image"), "{e}");
+        assert!(!tmp.path().parent().unwrap().join("escape.png").exists());
+    }
+
+    #[test]
+    fn files_without_depth_or_dataset_still_read() {
+        let tmp = tempfile::tempdir().unwrap();
+        small().write(tmp.path()).unwrap();
+        let text = std::fs::read_to_string(tmp.path().join("frames.jsonl")).unwrap();
+        assert!(!text.contains("depth"));
+        assert!(
+            !std::fs::read_to_string(tmp.path().join("session.json"))
+                .unwrap()
+                .contains("dataset")
+        );
+        // An explicit null is "no depth" too.
+        edit_line(tmp.path(), 2, |l| {
+            l.replacen("\"image\":", "\"depth\":null,\"image\":", 1)
+        });
+        let s = Session::read(tmp.path(), true).unwrap();
+        assert!(s.dataset.is_none());
+        assert!(
+            s.frames
+                .iter()
+                .all(|f| f.depth.is_none() && f.depth_path.is_none())
+        );
+        assert!(s.frames.iter().all(|f| f.image.is_some()));
     }
 
     #[test]

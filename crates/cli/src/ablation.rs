@@ -14,7 +14,7 @@ use ardet::paper::{Modules, PaperConfig, Switch, paper_pipeline};
 use ardet_core::{DetectContext, Detection, Detector, FrameOutput, Pipeline};
 use ardet_eval::report::{FactorSample, Frame, ReportRow};
 use ardet_eval::{CocoAnnotation, CocoCategory, CocoDetection, CocoImage, CocoInstances, evaluate};
-use ardet_scale::ScaleDb;
+use ardet_scale::{ScaleDb, ScaleFilterConfig, SizeEstimator};
 use ardet_synth::detections::{RecordedDetections, View};
 use ardet_synth::session::{FrameGt, Session};
 use ardet_synth::sim_detector::{SimDetector, SimDetectorParams, SimFrameInput};
@@ -45,17 +45,101 @@ pub struct AblationSetup {
     /// what COCO AP expects; the paper's app kept only boxes that survived its modules, which
     /// is why its AR changes between rows while ours, at 0, cannot).
     pub min_score: f64,
+    /// Scale filter settings of every row (the geometry source, `min_points`, …);
+    /// `apply_penalty` follows each row's modules and `size_estimator` each row's estimator.
+    pub scale_filter: ScaleFilterConfig,
+    /// The size estimators (default: the paper's Eq. 1 alone). Rows with the scale filter run
+    /// once per estimator; with more than one, their names gain ` [estimator]`. (The map
+    /// reads `loc`, not the size, so rows without SF do not depend on the estimator.)
+    pub estimators: Vec<SizeEstimator>,
+}
+
+impl AblationSetup {
+    /// A setup with no rows, every detection kept, and the paper's scale filter settings.
+    pub fn new(detector: DetectorChoice, scale_db: ScaleDb) -> Self {
+        AblationSetup {
+            detector,
+            scale_db,
+            rows: Vec::new(),
+            min_score: 0.0,
+            scale_filter: ScaleFilterConfig::default(),
+            estimators: vec![SizeEstimator::Paper],
+        }
+    }
+
+    /// The rows as run: each configuration of `rows`, those with the scale filter once per
+    /// estimator, in report order.
+    pub fn row_specs(&self) -> Vec<RowSpec> {
+        let estimators = if self.estimators.is_empty() {
+            &[SizeEstimator::Paper][..]
+        } else {
+            &self.estimators
+        };
+        let mut specs = Vec::new();
+        for &modules in &self.rows {
+            if modules.scale_filter {
+                for &estimator in estimators {
+                    let name = if estimators.len() > 1 {
+                        format!("{} [{estimator}]", modules.row_name())
+                    } else {
+                        modules.row_name()
+                    };
+                    specs.push(RowSpec {
+                        modules,
+                        estimator,
+                        name,
+                    });
+                }
+            } else {
+                specs.push(RowSpec {
+                    modules,
+                    estimator: estimators[0],
+                    name: modules.row_name(),
+                });
+            }
+        }
+        specs
+    }
+}
+
+/// One row of the report: a configuration of the paper's modules and the size estimator
+/// its scale filter uses.
+#[derive(Debug, Clone, PartialEq)]
+pub struct RowSpec {
+    /// The modules.
+    pub modules: Modules,
+    /// The size estimator (irrelevant to rows that measure no geometry).
+    pub estimator: SizeEstimator,
+    /// The row's name in the tables and file names.
+    pub name: String,
 }
 
 /// The detections of one configuration over all sessions.
 #[derive(Debug, Clone)]
 pub struct RowResult {
     /// The configuration.
-    pub modules: Modules,
+    pub spec: RowSpec,
     /// COCO results with global image ids.
     pub detections: Vec<CocoDetection>,
     /// `(p_scale, p_map)` per detection, parallel to `detections`.
     pub factors: Vec<(f64, f64)>,
+    /// Per detection, parallel to `detections`: the detector's `p_l`, the measured metric
+    /// size `(D_w, D_h)` and how many points it rests on (`None` without geometry), and the
+    /// detection's position `(session, frame)`.
+    pub details: Vec<DetectionDetail>,
+}
+
+/// What the per-detection listing shows besides the COCO result.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct DetectionDetail {
+    /// Session index.
+    pub session: usize,
+    /// Frame index.
+    pub frame: u64,
+    /// The detector's probability.
+    pub p_l: f64,
+    /// `(D_w, D_h)` in metres and the number of points (or depth pixels) behind it.
+    pub size: Option<([f64; 2], usize)>,
 }
 
 /// Global COCO image id of frame `frame` of session `session`.
@@ -330,14 +414,19 @@ impl Detector for Replayed<'_> {
 /// Runs one configuration over one session on cached detections; one output per frame.
 fn run_session(
     setup: &AblationSetup,
-    modules: Modules,
+    spec: &RowSpec,
     session: &Session,
     index: usize,
     detections: &[Vec<Detection>],
 ) -> Result<Vec<FrameOutput>> {
+    let modules = spec.modules;
     let config = PaperConfig {
         modules,
         scale_db: setup.scale_db.clone(),
+        scale_filter: ScaleFilterConfig {
+            size_estimator: spec.estimator,
+            ..setup.scale_filter
+        },
         ..PaperConfig::default()
     };
     let mut pipeline = paper_pipeline(Replayed(detections), config)?;
@@ -346,9 +435,9 @@ fn run_session(
         .iter()
         .map(|f| {
             let frame = f.ar_frame(&session.intrinsics)?;
-            pipeline.run(&frame).with_context(|| {
-                format!("{}: session {index}, frame {}", modules.row_name(), f.index)
-            })
+            pipeline
+                .run(&frame)
+                .with_context(|| format!("{}: session {index}, frame {}", spec.name, f.index))
         })
         .collect()
 }
@@ -359,7 +448,8 @@ pub fn run_rows(
     sessions: &[Session],
     progress: bool,
 ) -> Result<Vec<RowResult>> {
-    let jobs: Vec<(usize, usize)> = (0..setup.rows.len())
+    let specs = setup.row_specs();
+    let jobs: Vec<(usize, usize)> = (0..specs.len())
         .flat_map(|r| (0..sessions.len()).map(move |s| (r, s)))
         .collect();
     // Pass 1: the detector, once per session and view.
@@ -396,13 +486,13 @@ pub fn run_rows(
     let outputs: Vec<Vec<FrameOutput>> = jobs
         .par_iter()
         .map(|&(r, s)| {
-            let modules = setup.rows[r];
+            let spec = &specs[r];
             let out = run_session(
                 setup,
-                modules,
+                spec,
                 &sessions[s],
                 s,
-                &cached[2 * s + usize::from(modules.orientation)],
+                &cached[2 * s + usize::from(spec.modules.orientation)],
             );
             bar.inc(1);
             out
@@ -410,13 +500,13 @@ pub fn run_rows(
         .collect::<Result<_>>()?;
     bar.finish_and_clear();
 
-    let mut rows: Vec<RowResult> = setup
-        .rows
-        .iter()
-        .map(|&modules| RowResult {
-            modules,
+    let mut rows: Vec<RowResult> = specs
+        .into_iter()
+        .map(|spec| RowResult {
+            spec,
             detections: Vec::new(),
             factors: Vec::new(),
+            details: Vec::new(),
         })
         .collect();
     for (&(r, s), session_outputs) in jobs.iter().zip(outputs) {
@@ -434,6 +524,12 @@ pub fn run_rows(
                     score: d.p,
                 });
                 row.factors.push((d.p_scale, d.p_map));
+                row.details.push(DetectionDetail {
+                    session: s,
+                    frame: frame.index,
+                    p_l: d.p_l,
+                    size: d.geometry.map(|g| (g.size_m, g.n_points)),
+                });
             }
         }
     }
@@ -509,13 +605,13 @@ pub fn score_rows(
     }
     rows.par_iter()
         .map(|row| {
-            let frame = scored_frame(&row.modules);
+            let frame = scored_frame(&row.spec.modules);
             let gt = if frame == Frame::Upright {
                 &gt_upright
             } else {
                 &gt_original
             };
-            let name = row.modules.row_name();
+            let name = row.spec.name.clone();
             let eval =
                 evaluate(gt, &row.detections).with_context(|| format!("evaluating {name}"))?;
             let tp = true_positives(gt, &row.detections, 0.5);
@@ -540,9 +636,18 @@ pub fn score_rows(
         .collect()
 }
 
-/// `SF+OC+SSD` → `sf_oc_ssd`.
+/// `SF+OC+SSD` → `sf_oc_ssd`, `ALL [depth]` → `all_depth`: lower case, every run of other
+/// characters than letters and digits one `_`.
 pub fn file_stem(row_name: &str) -> String {
-    row_name.to_lowercase().replace('+', "_")
+    let mut stem = String::with_capacity(row_name.len());
+    for c in row_name.chars() {
+        if c.is_ascii_alphanumeric() {
+            stem.push(c.to_ascii_lowercase());
+        } else if !stem.ends_with('_') {
+            stem.push('_');
+        }
+    }
+    stem.trim_end_matches('_').to_owned()
 }
 
 #[cfg(test)]
@@ -603,5 +708,6 @@ mod tests {
     fn file_stems_are_plain() {
         assert_eq!(file_stem("SF+OC+SSD"), "sf_oc_ssd");
         assert_eq!(file_stem("ALL"), "all");
+        assert_eq!(file_stem("SF+OC+SSD [gravity]"), "sf_oc_ssd_gravity");
     }
 }

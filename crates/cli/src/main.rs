@@ -28,6 +28,9 @@ Examples:
                                                  a photo taken in landscape, corrected upright first
   ardet eval --gt gt.json --dt detections.json --json
   ardet replay stream.jsonl                      every factor of the scale test and the semantic map
+  ardet import realdata ../shared/realdata --out real --points 300
+                                                 real SUN RGB-D / ScanNet frames as sessions (depth, COCO GT)
+  ardet study sizes --from real                  metric size from those frames' boxes vs the truth
 
 Run `ardet <command> --help` for each command's options.";
 
@@ -97,6 +100,26 @@ enum Command {
     /// writes sweep.json and sweep_<param>.png: how the quality of the VIO output affects the
     /// method, the paper's open question.
     Sweep(commands::sweep::Args),
+    /// Import real RGB-D frames with metric ground truth as session folders.
+    ///
+    /// `ardet import realdata|sunrgbd|scannet PATH --out DIR [--points N|all] [--seed S]`
+    /// reads the realdata folder PATH (e.g. ../shared/realdata: 5 SUN RGB-D frames, 3 posed
+    /// ScanNet frames; research-only data, keep it out of repositories) and writes one
+    /// session per scene: DIR/sunrgbd_000001 … (each SUN RGB-D frame is its own world, so its
+    /// own one-frame session) and DIR/scannet_scene0000_00 (3 frames of one scan). Each holds
+    /// the JPEGs, the points in a +y-up world, quarter-resolution depth maps (depth/*.png,
+    /// 16-bit millimetres), COCO ground truth for the original and the upright view, and
+    /// annotations.json with every object's metric size for size studies. `--points 300`
+    /// keeps 300 random points per frame, like a sparse VIO cloud. Every input is checked
+    /// first; a bad file is reported by name and field and nothing is written.
+    Import(commands::import::Args),
+    /// Measurements on real captured data.
+    ///
+    /// `ardet study sizes --from DIR [--points 100,300,1000] [--trials K] [--json]`: the
+    /// metric size the scale filter computes from each ground-truth box (paper / depth /
+    /// gravity estimator; all points, sampled points, depth map) against the objects' true
+    /// size, per data set, with a log-log scatter plot. DIR comes from `ardet import`.
+    Study(commands::study::Args),
 }
 
 /// Prints an error as its chain of causes, without a backtrace, and exits 1.
@@ -135,6 +158,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Detect(args) => commands::detect::run(&args),
         Command::Ablation(args) => commands::ablation::run(&args),
         Command::Sweep(args) => commands::sweep::run(&args),
+        Command::Import(args) => commands::import::run(&args),
+        Command::Study(args) => commands::study::run(&args),
     }
 }
 

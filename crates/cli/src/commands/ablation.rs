@@ -6,13 +6,19 @@ use std::time::Instant;
 use anyhow::{Context, Result, bail};
 use ardet::paper::Modules;
 use ardet_eval::report::Report;
-use ardet_scale::ScaleDb;
+use ardet_scale::{GeometrySource, ScaleDb, ScaleFilterConfig, SizeEstimator};
 use ardet_synth::detections::RecordedDetections;
 use ardet_synth::generate::{SynthConfig, generate_dataset};
 use ardet_synth::session::Session;
 use ardet_synth::sim_detector::SimDetectorParams;
 
-use crate::ablation::{AblationSetup, DetectorChoice, run_rows, score_rows};
+use crate::ablation::{
+    AblationSetup, DetectorChoice, RowResult, coco_ground_truth, run_rows, score_rows,
+    true_positives,
+};
+use ardet_core::BBox;
+use ardet_eval::CocoInstances;
+use ardet_eval::report::Frame;
 
 /// The seed of the default data set (the reporting seed; the simulated detector is calibrated
 /// on other seeds).
@@ -26,6 +32,12 @@ pub struct Args {
     /// Output folder: results.json, the plots, and every row's COCO results.
     #[arg(long, default_value = "out/ablation")]
     pub out: PathBuf,
+    /// Also print every detection of the ALL row(s) — label, p_l, p_scale, p_map, the
+    /// measured metric size and the ground truth it matches (IoU ≥ 0.5, same label: TP; else
+    /// the best-overlapping object) — and write them to detections_all.tsv: what the scale
+    /// filter and the map do to each of the detector's boxes (best on a few real frames).
+    #[arg(long)]
+    pub list_detections: bool,
 }
 
 /// Where the sessions and the detector come from (shared with `ardet sweep`).
@@ -61,6 +73,36 @@ pub struct DataArgs {
     /// paper's Table 2, where the app kept only boxes that survived its modules.
     #[arg(long, default_value_t = 0.0, value_name = "P")]
     pub min_score: f64,
+    /// Where the scale filter takes an object's location from: `points` (the tracker's sparse
+    /// points, the paper) or `depth` (each frame's metric depth image, as the ARCore Depth
+    /// API or a LiDAR gives; synthetic sessions then render one, recorded sessions need one).
+    #[arg(long, default_value = "points", value_name = "SOURCE")]
+    pub geometry: GeometrySource,
+    /// How the metric size is computed from the box: `paper` (Eq. 1, d = ‖loc − c‖),
+    /// `depth` (Eq. 1 with the camera-frame depth of loc) or `gravity` (the box-edge rays cut
+    /// by the vertical plane through loc). A comma-separated list, or `all`, runs every row
+    /// with geometry once per estimator, side by side.
+    #[arg(long, default_value = "paper", value_name = "LIST", value_parser = parse_estimators)]
+    pub size_estimator: Estimators,
+}
+
+/// `--size-estimator` as parsed: one or more estimators, in the order given.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Estimators(pub Vec<SizeEstimator>);
+
+fn parse_estimators(s: &str) -> Result<Estimators, String> {
+    if s == "all" {
+        return Ok(Estimators(SizeEstimator::ALL.to_vec()));
+    }
+    let mut list = Vec::new();
+    for part in s.split(',') {
+        let e: SizeEstimator = part.trim().parse()?;
+        if list.contains(&e) {
+            return Err(format!("{e} is listed twice in {s:?}"));
+        }
+        list.push(e);
+    }
+    Ok(Estimators(list))
 }
 
 /// `--detector` as parsed.
@@ -137,6 +179,11 @@ impl DataArgs {
             scale_db,
             rows: Modules::ablation_rows().to_vec(),
             min_score: self.min_score,
+            scale_filter: ScaleFilterConfig {
+                geometry: self.geometry,
+                ..ScaleFilterConfig::default()
+            },
+            estimators: self.size_estimator.0.clone(),
         })
     }
 
@@ -150,6 +197,15 @@ impl DataArgs {
         if let Some((width, height)) = self.size {
             config.render.width = width;
             config.render.height = height;
+        }
+        if self.geometry == GeometrySource::Depth {
+            // The default depth sensor at a quarter of the colour resolution, like ARCore's.
+            let defaults = ardet_synth::depth::DepthConfig::default();
+            config.depth = Some(ardet_synth::depth::DepthConfig {
+                width: (config.render.width / 4).max(1),
+                height: (config.render.height / 4).max(1),
+                ..defaults
+            });
         }
         config
     }
@@ -212,7 +268,7 @@ pub fn run(args: &Args) -> Result<()> {
                 args.data.sessions, args.data.seed
             ),
         },
-        setup.rows.len()
+        setup.row_specs().len()
     );
     let sessions = args.data.sessions(&config)?;
     let n_frames: usize = sessions.iter().map(|s| s.frames.len()).sum();
@@ -220,8 +276,29 @@ pub fn run(args: &Args) -> Result<()> {
     let rows = run_rows(&setup, &sessions, true)?;
     let results_dir = args.out.join("results");
     let report_rows = score_rows(&sessions, &rows, Some(&results_dir))?;
+    if args.list_detections {
+        let names = session_names(&args.data, sessions.len())?;
+        let gt = coco_ground_truth(&sessions, Frame::Upright)?;
+        let mut tsv = String::new();
+        for row in rows.iter().filter(|r| r.spec.modules == Modules::ALL) {
+            let (text, rows_tsv) = detection_listing(&sessions, &names, row, &gt);
+            println!("{text}");
+            tsv.push_str(&rows_tsv);
+        }
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("creating {}", args.out.display()))?;
+        let path = args.out.join("detections_all.tsv");
+        std::fs::write(&path, format!("{}{tsv}", DetectionListing::TSV_HEADER))
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
     // The histograms show ALL, where both factors are live.
-    let report = Report::new(report_rows)?.with_histogram_row("ALL");
+    let histogram_row = setup
+        .row_specs()
+        .into_iter()
+        .find(|r| r.modules == Modules::ALL)
+        .map_or_else(|| "ALL".to_owned(), |r| r.name);
+    let report = Report::new(report_rows)?.with_histogram_row(histogram_row);
     let files = report.write(&args.out)?;
     println!("{}", report.tables());
     eprintln!(
@@ -242,6 +319,140 @@ pub fn run(args: &Args) -> Result<()> {
     Ok(())
 }
 
+/// The session names the listing shows: folder names with `--from`, else `room_NN`.
+fn session_names(data: &DataArgs, n: usize) -> Result<Vec<String>> {
+    match &data.from {
+        Some(dir) => Ok(session_dirs(dir)?
+            .iter()
+            .map(|d| {
+                d.file_name()
+                    .map_or_else(|| d.display().to_string(), |n| n.to_string_lossy().into())
+            })
+            .collect()),
+        None => Ok((0..n).map(|i| format!("room_{i:02}")).collect()),
+    }
+}
+
+/// The per-detection listing of `ardet ablation --list-detections`.
+struct DetectionListing;
+
+impl DetectionListing {
+    const TSV_HEADER: &'static str = "row\tsession\tframe\tlabel\tp_l\tp_scale\tp_map\tp\tsize_w_m\tsize_h_m\tn_points\tmatch\tgt_label\tgt_iou\tgt_true_height_m\n";
+}
+
+/// One row's detections, one line each, best score first per frame, with a summary; and the
+/// same as TSV lines.
+fn detection_listing(
+    sessions: &[Session],
+    names: &[String],
+    row: &RowResult,
+    gt: &CocoInstances,
+) -> (String, String) {
+    use std::fmt::Write as _;
+    let tp = true_positives(gt, &row.detections, 0.5);
+    let mut order: Vec<usize> = (0..row.detections.len()).collect();
+    order.sort_by(|&a, &b| {
+        let (da, db) = (&row.details[a], &row.details[b]);
+        (da.session, da.frame)
+            .cmp(&(db.session, db.frame))
+            .then(row.detections[b].score.total_cmp(&row.detections[a].score))
+            .then(a.cmp(&b))
+    });
+    let mut text = format!(
+        "Detections of {} (upright view; TP = IoU >= 0.5 with an unmatched GT box of the same label)\n\
+         {:<22} {:>5}  {:<14} {:>5} {:>7} {:>5} {:>5}  {:>13} {:>6}  {}\n",
+        row.spec.name,
+        "session",
+        "frame",
+        "label",
+        "p_l",
+        "p_scale",
+        "p_map",
+        "p",
+        "size w x h m",
+        "points",
+        "ground truth"
+    );
+    let mut tsv = String::new();
+    let (mut counts, mut penalised) = ([0usize; 2], [0usize; 2]);
+    for i in order {
+        let (d, detail, (p_scale, p_map)) = (&row.detections[i], &row.details[i], row.factors[i]);
+        let label = u32::try_from(d.category_id)
+            .ok()
+            .and_then(ardet_core::Category::from_coco_id)
+            .map_or_else(|| d.category_id.to_string(), |c| c.name().to_owned());
+        let bbox = BBox::from_xywh(d.bbox[0], d.bbox[1], d.bbox[2], d.bbox[3]).ok();
+        // The best-overlapping ground-truth object of any label.
+        let best = sessions[detail.session]
+            .gt_upright
+            .as_ref()
+            .and_then(|g| g.iter().find(|f| f.frame_index == detail.frame))
+            .and_then(|f| {
+                f.instances
+                    .iter()
+                    .filter_map(|g| Some((bbox?.iou(&g.bbox), g)))
+                    .max_by(|a, b| a.0.total_cmp(&b.0))
+            });
+        let is_tp = tp[i];
+        counts[usize::from(is_tp)] += 1;
+        penalised[usize::from(is_tp)] += usize::from(p_scale < 1.0);
+        let verdict = if is_tp { "TP" } else { "FP" };
+        let gt_text = match best {
+            Some((iou, g)) if iou > 0.0 => format!(
+                "{verdict} {} IoU {iou:.2}, true height {:.2} m",
+                g.category.name(),
+                g.extent_m[2]
+            ),
+            _ => format!("{verdict} background"),
+        };
+        let (size_text, n_text) = match detail.size {
+            Some(([w, h], n)) => (format!("{w:.2} x {h:.2}"), n.to_string()),
+            None => ("-".to_owned(), "<3".to_owned()),
+        };
+        let _ = writeln!(
+            text,
+            "{:<22} {:>5}  {:<14} {:>5.2} {:>7.2} {:>5.2} {:>5.2}  {:>13} {:>6}  {}",
+            names.get(detail.session).map_or("?", String::as_str),
+            detail.frame,
+            label,
+            detail.p_l,
+            p_scale,
+            p_map,
+            d.score,
+            size_text,
+            n_text,
+            gt_text
+        );
+        let (w, h, n) = detail.size.map_or(
+            (String::new(), String::new(), String::new()),
+            |([w, h], n)| (w.to_string(), h.to_string(), n.to_string()),
+        );
+        let _ = writeln!(
+            tsv,
+            "{}\t{}\t{}\t{label}\t{}\t{p_scale}\t{p_map}\t{}\t{w}\t{h}\t{n}\t{verdict}\t{}\t{}\t{}",
+            row.spec.name,
+            names.get(detail.session).map_or("?", String::as_str),
+            detail.frame,
+            detail.p_l,
+            d.score,
+            best.map_or("", |(_, g)| g.category.name()),
+            best.map_or(String::new(), |(iou, _)| iou.to_string()),
+            best.map_or(String::new(), |(_, g)| g.extent_m[2].to_string()),
+        );
+    }
+    let _ = writeln!(
+        text,
+        "{} detections: {} TP ({} penalised by the scale filter), {} FP ({} penalised); {} GT objects",
+        row.detections.len(),
+        counts[1],
+        penalised[1],
+        counts[0],
+        penalised[0],
+        gt.annotations.len()
+    );
+    (text, tsv)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -258,6 +469,22 @@ mod tests {
         ));
         assert!(parse_detector("onnx:").is_err());
         assert!(parse_detector("yolo").is_err());
+    }
+
+    #[test]
+    fn estimator_lists_parse_in_order_and_reject_repeats() {
+        use SizeEstimator::*;
+        assert_eq!(parse_estimators("paper"), Ok(Estimators(vec![Paper])));
+        assert_eq!(
+            parse_estimators("gravity,paper"),
+            Ok(Estimators(vec![Gravity, Paper]))
+        );
+        assert_eq!(
+            parse_estimators("all"),
+            Ok(Estimators(vec![Paper, Depth, Gravity]))
+        );
+        assert!(parse_estimators("paper,paper").is_err());
+        assert!(parse_estimators("euclid").unwrap_err().contains("gravity"));
     }
 
     #[test]

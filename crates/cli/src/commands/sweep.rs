@@ -118,10 +118,10 @@ pub fn run(args: &Args) -> Result<()> {
     }
     let base = args.data.setup()?;
     let mut by_row: Vec<Series> = base
-        .rows
-        .iter()
-        .map(|m| Series {
-            name: m.row_name(),
+        .row_specs()
+        .into_iter()
+        .map(|r| Series {
+            name: r.name,
             points: Vec::with_capacity(args.values.len()),
         })
         .collect();

@@ -5,6 +5,7 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use ardet_synth::depth::DepthConfig;
 use ardet_synth::generate::{FurnitureSource, SynthConfig, generate_session_with, room_seed};
 use ardet_synth::session::{Session, write_png_small};
 use indicatif::{ProgressBar, ProgressStyle};
@@ -68,6 +69,18 @@ struct GenerateArgs {
     /// with `ardet ablation --from DIR --detector recorded`).
     #[arg(long)]
     detections: bool,
+    /// Also write a metric depth map per frame (depth/NNNNNN.png, 16-bit millimetres, 0 =
+    /// hole), as a phone's depth sensor delivers it: ARCore's Depth API / iPhone LiDAR
+    /// `sceneDepth`. It models their low resolution (160x120 for 640x480, the colour
+    /// intrinsics scaled), their ~5 m range, ToF-like noise σ(z) = 5 mm + 0.005·z² m, holes
+    /// at depth edges (the "flying pixels" ToF sensors drop) and 2 % random dropouts; not
+    /// multipath, sunlight or material-dependent dropouts. Nothing else in a session changes.
+    #[arg(long)]
+    depth: bool,
+    /// Depth map size `WxH` (implies --depth; default: the colour size / 4, i.e. 160x120 for
+    /// 640x480 like ARCore; 256x192 is the iPhone LiDAR's).
+    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    depth_size: Option<(u32, u32)>,
 }
 
 #[derive(Debug, clap::Args)]
@@ -128,6 +141,20 @@ fn parse_frames(s: &str) -> anyhow::Result<[usize; 2]> {
     })
 }
 
+fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
+    let parse = |t: &str| {
+        t.trim()
+            .parse::<u32>()
+            .ok()
+            .filter(|&n| n > 0)
+            .with_context(|| format!("{s:?}: expected WxH, e.g. 160x120"))
+    };
+    let (w, h) = s
+        .split_once(['x', 'X'])
+        .with_context(|| format!("{s:?}: expected WxH, e.g. 160x120"))?;
+    Ok((parse(w)?, parse(h)?))
+}
+
 fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
     let Some(out) = &a.out else {
         bail!("--out DIR is required")
@@ -140,6 +167,17 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
     config.render.width = a.width;
     config.render.height = a.height;
     config.render.images = a.images;
+    if a.depth || a.depth_size.is_some() {
+        // Default: a quarter of the colour size per axis (ARCore's 160x120 for 640x480).
+        let (width, height) = a
+            .depth_size
+            .unwrap_or(((a.width / 4).max(1), (a.height / 4).max(1)));
+        config.depth = Some(DepthConfig {
+            width,
+            height,
+            ..DepthConfig::default()
+        });
+    }
     if let Some(dir) = &a.furniture {
         config.furniture = FurnitureSource::Dir(dir.clone());
     }
@@ -166,12 +204,10 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
                     .write(&dir)
                     .with_context(|| format!("writing {}", dir.display()))?;
                 if a.detections {
-                    let setup = crate::ablation::AblationSetup {
-                        detector: crate::ablation::DetectorChoice::Sim(Box::default()),
-                        scale_db: ardet_scale::ScaleDb::shipped(),
-                        rows: Vec::new(),
-                        min_score: 0.0,
-                    };
+                    let setup = crate::ablation::AblationSetup::new(
+                        crate::ablation::DetectorChoice::Sim(Box::default()),
+                        ardet_scale::ScaleDb::shipped(),
+                    );
                     crate::ablation::record_session(&setup, &session, i)?
                         .write(&dir)
                         .with_context(|| format!("writing {}", dir.display()))?;
@@ -269,4 +305,18 @@ fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
     }
     println!("{written} overlays -> {}", a.out.display());
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn depth_size_parses_wxh() {
+        assert_eq!(parse_size("160x120").unwrap(), (160, 120));
+        assert_eq!(parse_size("256X192").unwrap(), (256, 192));
+        for bad in ["160", "0x120", "x", "160x-1", "axb"] {
+            assert!(parse_size(bad).is_err(), "{bad}");
+        }
+    }
 }

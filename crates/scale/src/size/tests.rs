@@ -139,7 +139,11 @@ fn undefined_planes_fall_back_to_the_paper() {
     assert_eq!(est, metric_size(&high, &k(), loc.coords.norm()));
     // A box high in the same image is measured.
     let top = BBox::new(270.0, 100.0, 370.0, 300.0).unwrap();
-    assert!(gravity_aware_size(&top, &k(), &loc, &up).iter().all(Option::is_some));
+    assert!(
+        gravity_aware_size(&top, &k(), &loc, &up)
+            .iter()
+            .all(Option::is_some)
+    );
     // A NaN up vector never produces a size.
     let nan = Vector3::new(f64::NAN, 0.0, 0.0);
     assert_eq!(gravity_aware_size(&bbox, &k(), &loc, &nan), [None, None]);

@@ -1,0 +1,110 @@
+//! `ardet import`: real RGB-D frames with metric ground truth (the realdata folder: SUN RGB-D
+//! and ScanNet slices) as ardet session folders.
+
+use std::path::PathBuf;
+
+use anyhow::Context;
+use ardet_realdata::import::{ImportOptions, ImportedSession, PointsChoice, import};
+use ardet_realdata::source::Dataset;
+
+/// Which data set(s) of the realdata folder to import.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Which {
+    /// Both data sets.
+    Realdata,
+    /// The SUN RGB-D frames (one session per frame).
+    Sunrgbd,
+    /// The ScanNet frames (one session per scan).
+    Scannet,
+}
+
+/// Options of `ardet import`.
+#[derive(Debug, clap::Args)]
+pub struct Args {
+    /// What to import: `realdata` (both data sets), `sunrgbd` or `scannet`.
+    #[arg(value_enum)]
+    pub which: Which,
+    /// The realdata folder (its root, holding index.json), e.g. ../shared/realdata.
+    pub path: PathBuf,
+    /// Output folder; one session folder per scene is written into it.
+    #[arg(long)]
+    pub out: PathBuf,
+    /// Points per frame: `all`, or `N` sampled uniformly without replacement (a sparse
+    /// VIO-like cloud).
+    #[arg(long, default_value = "all", value_parser = parse_points)]
+    pub points: PointsChoice,
+    /// Seed of the point sampling.
+    #[arg(long, default_value_t = 0)]
+    pub seed: u64,
+}
+
+fn parse_points(s: &str) -> Result<PointsChoice, String> {
+    if s == "all" {
+        return Ok(PointsChoice::All);
+    }
+    s.parse::<usize>()
+        .map(PointsChoice::Sample)
+        .map_err(|_| format!("{s:?} is neither `all` nor a number of points"))
+}
+
+/// Imports and prints one line per session written.
+pub fn run(args: &Args) -> anyhow::Result<()> {
+    let which = match args.which {
+        Which::Realdata => Dataset::All,
+        Which::Sunrgbd => Dataset::SunRgbd,
+        Which::Scannet => Dataset::ScanNet,
+    };
+    let options = ImportOptions {
+        points: args.points,
+        seed: args.seed,
+    };
+    let sessions = import(&args.path, which, options, &args.out)
+        .with_context(|| format!("ardet import {}", args.path.display()))?;
+    for s in &sessions {
+        println!("{}", line(s));
+    }
+    Ok(())
+}
+
+fn line(s: &ImportedSession) -> String {
+    let pts: Vec<String> = s.points_per_frame.iter().map(|n| n.to_string()).collect();
+    format!(
+        "{}: {} frame{}, {} points per frame, {} COCO objects / {} objects -> {}",
+        s.name,
+        s.frames,
+        if s.frames == 1 { "" } else { "s" },
+        pts.join("/"),
+        s.coco_instances,
+        s.annotated_instances,
+        s.dir.display()
+    )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn points_option_parses_all_and_numbers() {
+        assert_eq!(parse_points("all"), Ok(PointsChoice::All));
+        assert_eq!(parse_points("100"), Ok(PointsChoice::Sample(100)));
+        assert!(parse_points("-3").is_err() && parse_points("many").is_err());
+    }
+
+    #[test]
+    fn summary_line_names_session_frames_points_and_objects() {
+        let s = ImportedSession {
+            name: "scannet_scene0000_00".into(),
+            dir: PathBuf::from("out/scannet_scene0000_00"),
+            kind: ardet_realdata::source::DatasetKind::ScanNet,
+            frames: 3,
+            points_per_frame: vec![100, 100, 100],
+            coco_instances: 8,
+            annotated_instances: 23,
+        };
+        assert_eq!(
+            line(&s),
+            "scannet_scene0000_00: 3 frames, 100/100/100 points per frame, 8 COCO objects / 23 objects -> out/scannet_scene0000_00"
+        );
+    }
+}
