@@ -85,7 +85,12 @@ fn the_filter_reproduces_the_numpy_check_for_every_object() {
         let object = annotated
             .objects
             .iter()
-            .find(|a| a.box_original.iter().zip(&b).all(|(x, y)| (x - y).abs() < 1e-6))
+            .find(|a| {
+                a.box_original
+                    .iter()
+                    .zip(&b)
+                    .all(|(x, y)| (x - y).abs() < 1e-6)
+            })
             .unwrap_or_else(|| panic!("{frame_id}: no object with box {b:?}"));
         let frame = &s.session.frames[annotated.index as usize];
         let ar = frame.ar_frame(&s.session.intrinsics).expect("frame");
@@ -98,7 +103,11 @@ fn the_filter_reproduces_the_numpy_check_for_every_object() {
         let gt_h = o["gt_size"][2].as_f64().expect("gt_size[2]");
         let gt_w = num(o, &["gt_apparent_width"]);
         for (estimator, h_key, w_key) in [
-            (SizeEstimator::Paper, "h_ratio_design", "w_ratio_apparent_design"),
+            (
+                SizeEstimator::Paper,
+                "h_ratio_design",
+                "w_ratio_apparent_design",
+            ),
             (SizeEstimator::Depth, "h_ratio", "w_ratio_apparent"),
         ] {
             let mut filter = PaperScaleFilter::new(
@@ -193,7 +202,10 @@ fn the_study_reports_every_cell_of_the_promised_schema() {
         }
     }
     // The beds, TV, couch and tables of these frames are inside the shipped database.
-    assert_eq!(json["sunrgbd"]["paper"]["all_points"]["all"]["in_db_fraction"], 1.0);
+    assert_eq!(
+        json["sunrgbd"]["paper"]["all_points"]["all"]["in_db_fraction"],
+        1.0
+    );
     // Deterministic: the same seed gives the same numbers.
     let again = study::run(sessions(), &config, &ScaleDb::shipped()).expect("study");
     assert_eq!(again.to_json(), json);
