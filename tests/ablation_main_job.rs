@@ -164,3 +164,45 @@ fn recorded_detections_replay_to_the_same_results_as_the_simulated_detector() {
     assert_eq!(a["results.json"], b["results.json"]);
     assert_eq!(a["results/all.json"], b["results/all.json"]);
 }
+
+/// FNV-1a, 64 bits: a digest to pin output bytes without a hashing dependency.
+fn fnv1a(bytes: &[u8]) -> u64 {
+    bytes.iter().fold(0xcbf2_9ce4_8422_2325, |h, &b| {
+        (h ^ u64::from(b)).wrapping_mul(0x0100_0000_01b3)
+    })
+}
+
+/// The default configuration — the paper's Eq. 1 on the sparse points — writes exactly the
+/// bytes it wrote before the size estimators, the depth geometry source and the per-row
+/// estimator expansion existed (digests recorded with the binary of commit 15185ce on the
+/// same arguments). A change here means the paper's default moved: it must not.
+#[test]
+fn the_default_output_is_byte_identical_to_before_the_size_estimators() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("out");
+    run_ablation(&out, 2);
+    let recorded: [(&str, u64); 14] = [
+        ("ap_per_configuration.png", 0xae04_4ca8_7f9e_51a4),
+        ("hist_p_map.png", 0x8e11_5753_f3b3_396f),
+        ("hist_p_scale.png", 0x5d81_47c2_c551_6b60),
+        ("pr_iou50.png", 0xfd19_8e2c_2c0e_0f3b),
+        ("results.json", 0x13f1_e9c9_3805_269a),
+        ("results/all.json", 0xab2f_6c05_bc32_6c5c),
+        ("results/gt_original.json", 0x81c6_3bb5_3ec6_e0b0),
+        ("results/gt_upright.json", 0xd66c_0f7a_79bd_5dc3),
+        ("results/oc_ssd.json", 0xb0c2_2257_b6ce_f30c),
+        ("results/osm_oc_ssd.json", 0x97fa_1813_0b1d_ffd5),
+        ("results/osm_ssd.json", 0x6c3e_b9a1_5728_8d5c),
+        ("results/sf_oc_ssd.json", 0x9693_fe5b_23ab_ffe4),
+        ("results/sf_ssd.json", 0x046c_f237_e7bc_8d95),
+        ("results/ssd.json", 0x3822_edc6_58ba_1e82),
+    ];
+    let written = files(&out);
+    assert_eq!(written.len(), recorded.len(), "{:?}", written.keys());
+    for (name, digest) in recorded {
+        let bytes = written
+            .get(name)
+            .unwrap_or_else(|| panic!("{name} not written"));
+        assert_eq!(fnv1a(bytes), digest, "{name} changed");
+    }
+}
