@@ -53,6 +53,7 @@ pub mod furniture;
 pub mod generate;
 pub mod groundtruth;
 pub mod gt;
+pub mod material;
 pub mod mesh;
 pub mod overlay;
 pub mod raster;

@@ -9,12 +9,23 @@ use serde::{Deserialize, Serialize};
 use crate::error::{Result, SynthError};
 
 /// An indexed triangle mesh in an object frame (metres, +Y up; see [`Mesh::normalised`]).
+///
+/// A textured mesh (an OBJ with an MTL) also has per-vertex texture coordinates and a
+/// material per triangle; a plain mesh leaves `uvs`, `triangle_materials` and `materials`
+/// empty and is drawn with its object's [`crate::room::Appearance`].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Mesh {
     /// Vertex positions.
     pub positions: Vec<Point3<f64>>,
     /// Triangles as indices into `positions`.
     pub triangles: Vec<[u32; 3]>,
+    /// Per-vertex texture coordinates `(u, v)`, OBJ convention (origin bottom-left; values
+    /// outside `[0, 1]` wrap); empty, or as long as `positions`.
+    pub uvs: Vec<[f32; 2]>,
+    /// Per-triangle index into `materials`; empty, or as long as `triangles`.
+    pub triangle_materials: Vec<u32>,
+    /// The materials `triangle_materials` refers to.
+    pub materials: Vec<crate::material::Material>,
 }
 
 /// Which axis of an OBJ file points up.
@@ -172,7 +183,7 @@ impl Mesh {
                 .iter()
                 .map(|p| Point3::new(p.x * s[0], p.y * s[1], p.z * s[2]))
                 .collect(),
-            triangles: self.triangles.clone(),
+            ..self.clone()
         }
     }
 
@@ -185,7 +196,7 @@ impl Mesh {
         let shift = Vector3::new(-0.5 * (lo.x + hi.x), -lo.y, -0.5 * (lo.z + hi.z));
         Mesh {
             positions: self.positions.iter().map(|p| p + shift).collect(),
-            triangles: self.triangles.clone(),
+            ..self.clone()
         }
     }
 

@@ -202,6 +202,7 @@ impl Room {
         let quad = |c: [[f64; 3]; 4]| Mesh {
             positions: c.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect(),
             triangles: vec![[0, 1, 2], [0, 2, 3]],
+            ..Mesh::default()
         };
         vec![
             (
