@@ -472,7 +472,7 @@ fn by_score_desc(a: f64, b: f64) -> Ordering {
 }
 
 /// `maskApi.c::bbIou` for one pair, `[x, y, w, h]` boxes.
-fn bb_iou(d: &[f64; 4], g: &[f64; 4], crowd: bool) -> f64 {
+pub(crate) fn bb_iou(d: &[f64; 4], g: &[f64; 4], crowd: bool) -> f64 {
     let w = (d[2] + d[0]).min(g[2] + g[0]) - d[0].max(g[0]);
     if w <= 0.0 {
         return 0.0;

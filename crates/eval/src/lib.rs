@@ -36,6 +36,7 @@ pub mod cocoeval;
 mod error;
 mod numpy;
 pub mod report;
+pub mod tide;
 
 pub use coco::{
     CocoAnnotation, CocoCategory, CocoDetection, CocoImage, CocoInstances, load_results,
