@@ -142,6 +142,8 @@ struct ClassAp {
     /// Data points by detection id, in insertion order (a Python dict: re-pushing an id
     /// replaces its value in place).
     points: Vec<(usize, Point)>,
+    /// Where each id sits in `points`.
+    slot: std::collections::HashMap<usize, usize>,
     num_gt: i64,
 }
 
@@ -160,9 +162,12 @@ impl ApData {
 
     fn push(&mut self, class: i64, id: usize, point: Point) {
         let c = self.class(class);
-        match c.points.iter_mut().find(|(i, _)| *i == id) {
-            Some(slot) => slot.1 = point,
-            None => c.points.push((id, point)),
+        match c.slot.get(&id) {
+            Some(&k) => c.points[k].1 = point,
+            None => {
+                c.slot.insert(id, c.points.len());
+                c.points.push((id, point));
+            }
         }
     }
 
@@ -267,14 +272,15 @@ pub fn tide(gt: &CocoInstances, detections: &[CocoDetection], config: TideConfig
     // The reference iterates its images in insertion order: the `images` list first, then
     // images only annotations name.
     let mut image_order: Vec<i64> = Vec::new();
-    for img in &gt.images {
-        if !image_order.contains(&img.id) {
-            image_order.push(img.id);
-        }
-    }
-    for a in &gt.annotations {
-        if !image_order.contains(&a.image_id) {
-            image_order.push(a.image_id);
+    let mut listed = std::collections::HashSet::new();
+    for id in gt
+        .images
+        .iter()
+        .map(|i| i.id)
+        .chain(gt.annotations.iter().map(|a| a.image_id))
+    {
+        if listed.insert(id) {
+            image_order.push(id);
         }
     }
 
