@@ -349,6 +349,7 @@ mod tests {
             texture_from_world: Isometry3::identity(),
             centre,
             radius,
+            surface: None,
         }
     }
 

@@ -715,6 +715,9 @@ pub struct FurnitureModel {
 pub struct FurnitureLibrary {
     /// The models, in manifest (or sorted file-name) order.
     pub models: Vec<FurnitureModel>,
+    /// A textured asset library ([`crate::assets`]): when set, rooms are typed rooms built
+    /// from it ([`crate::layout`]) and `models` holds its models' furniture entries.
+    pub assets: Option<Arc<crate::assets::AssetLibrary>>,
 }
 
 /// The shipped fixture folder, `fixtures/furniture/` of this repository.
@@ -776,6 +779,7 @@ impl FurnitureLibrary {
                     size: e.size(),
                 })
                 .collect(),
+            assets: None,
         }
     }
 
@@ -831,7 +835,18 @@ impl FurnitureLibrary {
                 reason: format!("no OBJ files in {}", dir.display()),
             });
         }
-        Ok(FurnitureLibrary { models })
+        Ok(FurnitureLibrary {
+            models,
+            assets: None,
+        })
+    }
+
+    /// A library of textured assets ([`crate::assets::AssetLibrary::load`]) for typed rooms.
+    pub fn from_assets(assets: crate::assets::AssetLibrary) -> Self {
+        FurnitureLibrary {
+            models: assets.models.iter().map(|m| m.furniture.clone()).collect(),
+            assets: Some(Arc::new(assets)),
+        }
     }
 
     /// The distinct COCO categories in the library, sorted by COCO id.

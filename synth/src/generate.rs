@@ -29,6 +29,9 @@ pub enum FurnitureSource {
     Builtin,
     /// An OBJ folder loaded through tobj (with a `manifest.toml`, or categories from names).
     Dir(PathBuf),
+    /// A textured asset library folder ([`crate::assets`], e.g. `../shared/assets`): typed
+    /// rooms ([`crate::layout`]) with textured objects, floors and walls.
+    Assets(PathBuf),
 }
 
 impl Default for FurnitureSource {
@@ -44,6 +47,9 @@ impl FurnitureSource {
         match self {
             FurnitureSource::Builtin => Ok(FurnitureLibrary::builtin()),
             FurnitureSource::Dir(d) => FurnitureLibrary::load_dir(d),
+            FurnitureSource::Assets(d) => Ok(FurnitureLibrary::from_assets(
+                crate::assets::AssetLibrary::load(d)?,
+            )),
         }
     }
 }
@@ -61,6 +67,10 @@ pub struct RenderConfig {
     pub hfov_deg: f64,
     /// Whether to render RGB images (benches and the ablation skip them; GT never needs them).
     pub images: bool,
+    /// How the RGB images are shaded: lights, shadows, anti-aliasing, the camera model
+    /// ([`crate::render::ShadingConfig`]); unused without images.
+    #[serde(default)]
+    pub shading: crate::render::ShadingConfig,
 }
 
 impl Default for RenderConfig {
@@ -70,6 +80,7 @@ impl Default for RenderConfig {
             height: 480,
             hfov_deg: 65.0,
             images: false,
+            shading: crate::render::ShadingConfig::default(),
         }
     }
 }
@@ -218,7 +229,24 @@ pub fn generate_session_with(
             instances: inst,
         });
         let image = if config.render.images {
-            renderer.rgb(&scene, &k, &true_pose, &mut rgb);
+            // Noise from the session seed and the frame; motion blur from the true motion
+            // since the previous frame.
+            let info = crate::render::FrameInfo {
+                seed,
+                frame: i as u64,
+                previous: i.checked_sub(1).map(|j| crate::render::PreviousPose {
+                    world_from_camera: poses[j].world_from_camera,
+                    dt_s: pose.timestamp_s - poses[j].timestamp_s,
+                }),
+            };
+            renderer.rgb_with(
+                &scene,
+                &k,
+                &true_pose,
+                &config.render.shading,
+                &info,
+                &mut rgb,
+            );
             Some(RgbImage {
                 width: k.width,
                 height: k.height,

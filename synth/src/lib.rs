@@ -20,6 +20,12 @@
 //!    the true upright virtual view of `ardet-orient`;
 //! 6. the session format ([`session`]) shared with real recordings.
 //!
+//! With a textured asset library ([`assets`]: `../shared/assets`, metric textured OBJ models
+//! of 21 COCO categories with licences and attribution, floor and wall textures; loaded by
+//! [`obj_textured`]), rooms are typed rooms ([`layout`]: living room, bedroom, kitchen,
+//! dining room, bathroom, office) of textured objects with textured floors and walls
+//! ([`generate::FurnitureSource::Assets`], `ardet synth --assets DIR`).
+//!
 //! Everything is a pure function of the seed: [`rng::SynthRng`] is implemented here, physics
 //! is single-threaded with a fixed step count, and [`generate::generate_dataset`] derives one
 //! seed per room, so the bytes do not depend on the thread count.
@@ -45,6 +51,7 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod assets;
 pub mod coco;
 pub mod depth;
 pub mod detections;
@@ -53,10 +60,13 @@ pub mod furniture;
 pub mod generate;
 pub mod groundtruth;
 pub mod gt;
+pub mod layout;
 pub mod material;
 pub mod mesh;
+pub mod obj_textured;
 pub mod overlay;
 pub mod raster;
+pub mod render;
 pub mod rng;
 pub mod room;
 pub mod session;

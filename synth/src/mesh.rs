@@ -101,8 +101,20 @@ impl Mesh {
             .map_or([0.0; 3], |(lo, hi)| [hi.x - lo.x, hi.y - lo.y, hi.z - lo.z])
     }
 
-    /// Appends another mesh.
+    /// Whether the mesh carries texture coordinates or materials (a textured mesh).
+    pub fn is_textured(&self) -> bool {
+        !self.uvs.is_empty() || !self.materials.is_empty()
+    }
+
+    /// Appends another mesh. Two plain meshes give a plain mesh. When either is textured, the
+    /// result is: texture coordinates for every vertex (`(0, 0)` for the plain part's), a
+    /// material for every triangle (the plain part's triangles get a grey default material),
+    /// and `other`'s materials appended after this mesh's, its indices shifted accordingly.
     pub fn append(&mut self, other: &Mesh) {
+        let textured = self.is_textured() || other.is_textured();
+        if textured {
+            self.make_textured();
+        }
         let base = self.positions.len() as u32;
         self.positions.extend_from_slice(&other.positions);
         self.triangles.extend(
@@ -111,6 +123,44 @@ impl Mesh {
                 .iter()
                 .map(|t| [t[0] + base, t[1] + base, t[2] + base]),
         );
+        if textured {
+            let mut o = other.clone();
+            o.make_textured();
+            let shift = self.materials.len() as u32;
+            self.uvs.extend_from_slice(&o.uvs);
+            self.triangle_materials
+                .extend(o.triangle_materials.iter().map(|m| m + shift));
+            self.materials.extend(o.materials);
+        }
+    }
+
+    /// Gives a plain (part of a) mesh UVs `(0, 0)` and a grey default material so that
+    /// `uvs` and `triangle_materials` cover every vertex and triangle.
+    fn make_textured(&mut self) {
+        if self.uvs.len() < self.positions.len() {
+            self.uvs.resize(self.positions.len(), [0.0, 0.0]);
+        }
+        if self.triangle_materials.len() < self.triangles.len() {
+            let default = self.materials.len() as u32;
+            self.materials
+                .push(crate::material::Material::plain("default", [0.5; 3]));
+            self.triangle_materials
+                .resize(self.triangles.len(), default);
+        }
+    }
+
+    /// The mesh rotated by `angle_rad` about +Y (right-handed: +Z turns towards +X); UVs and
+    /// materials are kept.
+    pub fn rotated_y(&self, angle_rad: f64) -> Mesh {
+        let (s, c) = angle_rad.sin_cos();
+        Mesh {
+            positions: self
+                .positions
+                .iter()
+                .map(|p| Point3::new(c * p.x + s * p.z, p.y, -s * p.x + c * p.z))
+                .collect(),
+            ..self.clone()
+        }
     }
 
     fn quad(&mut self, a: u32, b: u32, c: u32, d: u32) {
@@ -175,7 +225,8 @@ impl Mesh {
         }
     }
 
-    /// The mesh scaled per axis.
+    /// The mesh scaled per axis (texture coordinates and materials are kept: a texture
+    /// stretches with its surface).
     pub fn scaled(&self, s: [f64; 3]) -> Mesh {
         Mesh {
             positions: self
@@ -188,7 +239,8 @@ impl Mesh {
     }
 
     /// The mesh translated so that its footprint is centred at `x = z = 0` and its lowest
-    /// point is at `y = 0` (the object frame of every placed object).
+    /// point is at `y = 0` (the object frame of every placed object). Texture coordinates and
+    /// materials are kept.
     pub fn grounded(&self) -> Mesh {
         let Some((lo, hi)) = self.bounds() else {
             return self.clone();
@@ -393,6 +445,61 @@ mod tests {
         let mut flat = Mesh::default();
         flat.add_box([0.0, 0.0, 0.0], [1.0, 0.0, 1.0]);
         assert!(flat.normalised(ObjImport::default()).is_err());
+    }
+
+    #[test]
+    fn append_scale_ground_and_rotate_keep_uvs_and_materials_consistent() {
+        use crate::material::Material;
+        let mut plain = Mesh::default();
+        plain.add_box([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]);
+        let mut textured = Mesh::default();
+        textured.add_box([2.0, 0.0, 0.0], [3.0, 1.0, 1.0]);
+        textured.uvs = (0..8).map(|i| [i as f32, 0.5]).collect();
+        textured.materials = vec![
+            Material::plain("a", [1.0, 0.0, 0.0]),
+            Material::plain("b", [0.0, 1.0, 0.0]),
+        ];
+        textured.triangle_materials = (0..12).map(|i| (i % 2) as u32).collect();
+        // Plain + plain stays plain.
+        let mut pp = plain.clone();
+        pp.append(&plain);
+        assert!(!pp.is_textured());
+        // Plain + textured: every vertex and triangle covered, indices shifted.
+        let mut pt = plain.clone();
+        pt.append(&textured);
+        assert_eq!(pt.uvs.len(), 16);
+        assert_eq!(pt.triangle_materials.len(), 24);
+        assert_eq!(pt.materials.len(), 3);
+        assert_eq!(pt.materials[0].name, "default");
+        assert!(pt.triangle_materials[..12].iter().all(|&m| m == 0));
+        assert_eq!(&pt.triangle_materials[12..14], &[1, 2]);
+        assert_eq!(pt.uvs[8..], textured.uvs[..]);
+        // Textured + plain and textured + textured.
+        let mut tp = textured.clone();
+        tp.append(&plain);
+        assert_eq!((tp.uvs.len(), tp.triangle_materials.len()), (16, 24));
+        assert!(tp.triangle_materials[12..].iter().all(|&m| m == 2));
+        let mut tt = textured.clone();
+        tt.append(&textured);
+        assert_eq!(tt.materials.len(), 4);
+        assert_eq!(&tt.triangle_materials[12..14], &[2, 3]);
+        for m in [&pt, &tp, &tt] {
+            assert!(
+                m.triangle_materials
+                    .iter()
+                    .all(|&i| (i as usize) < m.materials.len())
+            );
+            for derived in [m.scaled([2.0, 1.0, 0.5]), m.grounded(), m.rotated_y(1.0)] {
+                assert_eq!(derived.uvs, m.uvs);
+                assert_eq!(derived.triangle_materials, m.triangle_materials);
+                assert_eq!(derived.materials, m.materials);
+            }
+        }
+        // A quarter turn maps +Z to +X.
+        let mut z = Mesh::default();
+        z.positions.push(Point3::new(0.0, 0.0, 1.0));
+        let r = z.rotated_y(std::f64::consts::FRAC_PI_2);
+        assert!((r.positions[0] - Point3::new(1.0, 0.0, 0.0)).norm() < 1e-12);
     }
 
     #[test]

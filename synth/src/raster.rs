@@ -1,16 +1,27 @@
 //! A deterministic z-buffer rasteriser (CPU, single-threaded per image): depth, instance ids,
-//! per-object unoccluded coverage and truncation in one cheap pass, and an optional deferred
-//! RGB pass (Lambert shading, per-object colour, procedural texture).
+//! per-object unoccluded coverage and truncation in one cheap pass (one sample per pixel:
+//! ground truth and depth maps), and the RGB pass [`Renderer::rgb`] (textures, lights,
+//! shadows, anti-aliasing and a camera model: [`crate::render`]).
+//!
+//! Alpha cut-outs: on meshes whose materials have an `alpha_cutoff`, pixels whose texel is
+//! cut out ([`crate::render::texture::cutout_keeps`], the test the RGB pass uses too) are not
+//! drawn, not counted in the coverage and do not make a silhouette truncated; meshes without
+//! such materials take exactly the old path.
 //!
 //! Sampling: a pixel `(px, py)` is covered when its centre `(px + 0.5, py + 0.5)` lies inside
 //! or on the projected triangle (DESIGN §3's pixel convention). Depth is the camera-frame z,
 //! interpolated perspective-correctly (1/z is affine in screen space). Triangles are clipped
 //! against the near plane [`NEAR_M`] and drawn double-sided (user meshes have any winding).
 
+use std::sync::Arc;
+
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use ardet_core::Intrinsics;
 
+use crate::render::texture::{SceneMaterial, floor};
+use crate::render::vis::Cutout;
+use crate::render::{FrameInfo, RgbState, ShadingConfig};
 use crate::room::{Appearance, Pattern, Room};
 
 /// Near clipping distance, metres.
@@ -35,6 +46,55 @@ pub struct SceneMesh {
     pub centre: Point3<f32>,
     /// Bounding sphere radius.
     pub radius: f32,
+    /// Texture coordinates and materials of a textured mesh (`None`: drawn with
+    /// `appearance`).
+    pub surface: Option<SurfaceMaterials>,
+}
+
+/// The textured side of a [`SceneMesh`] (from [`crate::mesh::Mesh`]'s `uvs`,
+/// `triangle_materials` and `materials`).
+#[derive(Debug, Clone)]
+pub struct SurfaceMaterials {
+    /// Per-vertex texture coordinates (OBJ convention, wrapping).
+    pub uvs: Vec<[f32; 2]>,
+    /// Per-triangle index into `materials`.
+    pub triangle_materials: Vec<u32>,
+    /// The materials, with their mip pyramids.
+    pub materials: Arc<[SceneMaterial]>,
+    /// Whether any material has an alpha cut-out (only then does the id pass test texels).
+    pub has_cutout: bool,
+}
+
+impl SurfaceMaterials {
+    /// The textured side of `mesh`, or `None` for a plain mesh (no materials) or one whose
+    /// `uvs` / `triangle_materials` do not match its vertices / triangles.
+    pub fn of_mesh(mesh: &crate::mesh::Mesh) -> Option<SurfaceMaterials> {
+        if mesh.materials.is_empty()
+            || mesh.uvs.len() != mesh.positions.len()
+            || mesh.triangle_materials.len() != mesh.triangles.len()
+        {
+            return None;
+        }
+        let materials: Arc<[SceneMaterial]> = mesh
+            .materials
+            .iter()
+            .map(|m| SceneMaterial::new(m.clone()))
+            .collect();
+        let has_cutout = materials.iter().any(|m| m.cutout().is_some());
+        Some(SurfaceMaterials {
+            uvs: mesh.uvs.clone(),
+            triangle_materials: mesh.triangle_materials.clone(),
+            materials,
+            has_cutout,
+        })
+    }
+
+    /// The material of triangle `ti`.
+    #[inline]
+    pub fn material(&self, ti: usize) -> Option<&SceneMaterial> {
+        let m = *self.triangle_materials.get(ti)? as usize;
+        self.materials.get(m)
+    }
 }
 
 /// Everything the rasteriser draws: the room shell and its objects.
@@ -56,30 +116,37 @@ impl Scene {
                 .iter()
                 .map(|p| pose * p.cast::<f32>())
                 .collect();
-            meshes.push(SceneMesh::new(
+            let mut mesh = SceneMesh::new(
                 positions,
                 o.mesh.triangles.clone(),
                 Some(o.id),
                 o.appearance,
                 pose.inverse(),
-            ));
+            );
+            mesh.surface = SurfaceMaterials::of_mesh(&o.mesh);
+            meshes.push(mesh);
         }
         for (m, surface) in room.surfaces_inward() {
             let positions = m.positions.iter().map(|p| p.cast::<f32>()).collect();
-            meshes.push(SceneMesh::new(
+            let mut mesh = SceneMesh::new(
                 positions,
-                m.triangles,
+                m.triangles.clone(),
                 None,
                 room.surfaces[surface],
                 Isometry3::identity(),
-            ));
+            );
+            // Textured room shells: `Room::surfaces_inward` emits UVs and a material on the
+            // quads when the room has a surface material, which this picks up.
+            mesh.surface = SurfaceMaterials::of_mesh(&m);
+            meshes.push(mesh);
         }
         Scene { meshes }
     }
 }
 
 impl SceneMesh {
-    fn new(
+    /// A mesh from world positions and triangles (face normals and bounds computed).
+    pub fn new(
         positions: Vec<Point3<f32>>,
         triangles: Vec<[u32; 3]>,
         object: Option<u32>,
@@ -120,7 +187,21 @@ impl SceneMesh {
             texture_from_world,
             centre,
             radius,
+            surface: None,
         }
+    }
+
+    /// The alpha cut-out of triangle `ti`, if its material has one.
+    #[inline]
+    pub(crate) fn cutout(&self, ti: usize) -> Option<Cutout<'_>> {
+        let s = self.surface.as_ref().filter(|s| s.has_cutout)?;
+        let (tex, cutoff) = s.material(ti)?.cutout()?;
+        let t = self.triangles[ti];
+        Some(Cutout {
+            uv: t.map(|i| s.uvs[i as usize]),
+            tex,
+            cutoff,
+        })
     }
 }
 
@@ -134,7 +215,8 @@ pub struct Renderer {
     pub inv_depth: Vec<f32>,
     /// Mesh index + 1 per pixel (0 = nothing).
     pub ids: Vec<u32>,
-    /// Lambert shade per pixel (only with shading on).
+    /// Lambert shade per pixel (only with shading on; kept for callers, no longer used by
+    /// [`Renderer::rgb`]).
     pub shade: Vec<f32>,
     /// Per mesh: pixels its silhouette covers in the image, ignoring occlusion.
     pub coverage: Vec<u32>,
@@ -145,8 +227,8 @@ pub struct Renderer {
     cam: Vec<Point3<f32>>,
     /// Per pixel: whether it may be drawn (see [`Renderer::render_within`]).
     valid: Vec<bool>,
-    /// Scratch of [`Renderer::rgb`]: per mesh `texture_from_camera`.
-    texture_frames: Vec<(nalgebra::Matrix3<f32>, Vector3<f32>)>,
+    /// Scratch and caches of the RGB pass.
+    rgb_state: RgbState,
 }
 
 /// Per-view camera data for the inner loops.
@@ -200,7 +282,8 @@ impl Renderer {
     }
 
     /// Draws `scene` seen by a camera with intrinsics `k` (its size is the image size) at
-    /// `world_from_camera`. With `shade`, also fills [`Renderer::shade`] for [`Renderer::rgb`].
+    /// `world_from_camera`. With `shade`, also fills [`Renderer::shade`] (a per-pixel
+    /// Lambert term; [`Renderer::rgb`] does not need it).
     pub fn render(
         &mut self,
         scene: &Scene,
@@ -301,12 +384,16 @@ impl Renderer {
                 } else {
                     0.0
                 };
-                self.clip_and_draw(&view, tri, id, mi, s, shade);
+                // Alpha cut-outs only on meshes that have them: plain meshes take the
+                // unchanged path (same pixels, same bytes).
+                let cut = mesh.cutout(ti);
+                self.clip_and_draw(&view, tri, id, mi, s, shade, cut.as_ref());
             }
         }
         self.cam = cam;
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn clip_and_draw(
         &mut self,
         view: &View,
@@ -315,6 +402,7 @@ impl Renderer {
         mi: usize,
         s: f32,
         shade: bool,
+        cut: Option<&Cutout<'_>>,
     ) {
         let inside = tri.map(|p| p.z >= NEAR_M);
         let n_in = inside.iter().filter(|&&b| b).count();
@@ -322,31 +410,50 @@ impl Renderer {
             return;
         }
         if n_in == 3 {
-            self.draw(view, &tri, id, mi, s, shade);
+            self.draw(view, &tri, id, mi, s, shade, cut);
             return;
         }
         self.truncated[mi] = true;
-        // Sutherland–Hodgman against z = NEAR_M: at most 4 vertices.
+        // Sutherland–Hodgman against z = NEAR_M: at most 4 vertices (texture coordinates
+        // interpolated along for cut-outs).
         let mut poly = [Point3::origin(); 4];
+        let uv = cut.map_or([[0.0; 2]; 3], |k| k.uv);
+        let mut poly_uv = [[0f32; 2]; 4];
         let mut n = 0;
         for i in 0..3 {
             let (a, b) = (tri[i], tri[(i + 1) % 3]);
             let (ia, ib) = (inside[i], inside[(i + 1) % 3]);
             if ia {
                 poly[n] = a;
+                poly_uv[n] = uv[i];
                 n += 1;
             }
             if ia != ib {
                 let t = (NEAR_M - a.z) / (b.z - a.z);
                 poly[n] = a + (b - a) * t;
+                let (ua, ub) = (uv[i], uv[(i + 1) % 3]);
+                poly_uv[n] = [ua[0] + (ub[0] - ua[0]) * t, ua[1] + (ub[1] - ua[1]) * t];
                 n += 1;
             }
         }
         for i in 1..n.saturating_sub(1) {
-            self.draw(view, &[poly[0], poly[i], poly[i + 1]], id, mi, s, shade);
+            let k = cut.map(|k| Cutout {
+                uv: [poly_uv[0], poly_uv[i], poly_uv[i + 1]],
+                ..*k
+            });
+            self.draw(
+                view,
+                &[poly[0], poly[i], poly[i + 1]],
+                id,
+                mi,
+                s,
+                shade,
+                k.as_ref(),
+            );
         }
     }
 
+    #[allow(clippy::too_many_arguments)]
     fn draw(
         &mut self,
         view: &View,
@@ -355,7 +462,9 @@ impl Renderer {
         mi: usize,
         s: f32,
         shade: bool,
+        cut: Option<&Cutout<'_>>,
     ) {
+        let mut cut = cut.copied();
         let mut sx = [0f32; 3];
         let mut sy = [0f32; 3];
         let mut iz = [0f32; 3];
@@ -372,6 +481,9 @@ impl Renderer {
             sx.swap(1, 2);
             sy.swap(1, 2);
             iz.swap(1, 2);
+            if let Some(k) = cut.as_mut() {
+                k.uv.swap(1, 2);
+            }
             area = -area;
         }
         let (min_x, max_x) = (sx[0].min(sx[1]).min(sx[2]), sx[0].max(sx[1]).max(sx[2]));
@@ -435,6 +547,12 @@ impl Renderer {
                 if e[0] < 0.0 || e[1] < 0.0 || e[2] < 0.0 {
                     continue;
                 }
+                // A cut-out texel is not part of the silhouette (nor of the truncation).
+                if let Some(k) = &cut {
+                    if !k.keeps([e[0] * iz[0], e[1] * iz[1], e[2] * iz[2]]) {
+                        continue;
+                    }
+                }
                 if !ok {
                     truncated = true;
                     continue;
@@ -460,8 +578,12 @@ impl Renderer {
         self.coverage[mi] += covered;
     }
 
-    /// Deferred RGB of the last [`Renderer::render`] (which must have had `shade` on), into
-    /// `out` (tightly packed RGB8, resized as needed).
+    /// The RGB image of `scene` seen from `world_from_camera` into `out` (tightly packed
+    /// RGB8, resized as needed), with the default [`ShadingConfig`]: see [`crate::render`].
+    /// Independent of the id pass (it draws its own supersampled visibility buffer). Sensor
+    /// noise is seeded from a hash of the scene's geometry and numbered by the calls on this
+    /// renderer; [`Renderer::rgb_with`] takes the seed, frame index and previous pose
+    /// explicitly.
     pub fn rgb(
         &mut self,
         scene: &Scene,
@@ -469,81 +591,49 @@ impl Renderer {
         world_from_camera: &Isometry3<f64>,
         out: &mut Vec<u8>,
     ) {
-        let (w, h) = (self.width as usize, self.height as usize);
-        out.clear();
-        out.resize(3 * w * h, 0);
-        let pose = world_from_camera.cast::<f32>();
-        let (fx, fy, cx, cy) = (k.fx as f32, k.fy as f32, k.cx as f32, k.cy as f32);
-        // Per mesh: texture_from_camera as (R, t), so a pixel costs one 3x3 product.
-        let mut frames = std::mem::take(&mut self.texture_frames);
-        frames.clear();
-        frames.extend(scene.meshes.iter().map(|m| {
-            let tc = m.texture_from_world * pose;
-            (
-                tc.rotation.to_rotation_matrix().into_inner(),
-                tc.translation.vector,
-            )
-        }));
-        for py in 0..h {
-            let ry = (py as f32 + 0.5 - cy) / fy;
-            for px in 0..w {
-                let p = py * w + px;
-                let id = self.ids[p];
-                if id == 0 {
-                    continue;
-                }
-                let (Some(mesh), Some((r, t))) = (
-                    scene.meshes.get(id as usize - 1),
-                    frames.get(id as usize - 1),
-                ) else {
-                    continue;
-                };
-                let z = 1.0 / self.inv_depth[p];
-                let pc = Vector3::new((px as f32 + 0.5 - cx) / fx * z, ry * z, z);
-                let q = Point3::from(r * pc + t);
-                let a = &mesh.appearance;
-                let t = pattern(a.pattern, a.pattern_scale_m, &q);
-                let s = self.shade[p] * t;
-                for c in 0..3 {
-                    // Gamma 2 encoding through a table of GAMMA_STEPS + 1 entries.
-                    let linear = (a.colour[c] * s).clamp(0.0, 1.0);
-                    out[3 * p + c] = GAMMA[(linear * GAMMA_STEPS as f32 + 0.5) as usize];
-                }
-            }
-        }
-        self.texture_frames = frames;
+        let frame = FrameInfo {
+            seed: crate::render::scene_hash(scene),
+            frame: self.rgb_state.calls,
+            previous: None,
+        };
+        self.rgb_with(
+            scene,
+            k,
+            world_from_camera,
+            &ShadingConfig::default(),
+            &frame,
+            out,
+        );
+    }
+
+    /// The RGB image of `scene` under `config` for frame `frame` (see [`crate::render`]).
+    pub fn rgb_with(
+        &mut self,
+        scene: &Scene,
+        k: &Intrinsics,
+        world_from_camera: &Isometry3<f64>,
+        config: &ShadingConfig,
+        frame: &FrameInfo,
+        out: &mut Vec<u8>,
+    ) {
+        self.rgb_state
+            .render(scene, k, world_from_camera, config, frame, out);
+        self.rgb_state.calls += 1;
+    }
+
+    /// Milliseconds of the last RGB frame per stage: visibility, shading, camera model.
+    pub fn rgb_timing_ms(&self) -> [f64; 3] {
+        self.rgb_state.timing_ms
     }
 }
 
-/// Resolution of the gamma table.
-const GAMMA_STEPS: usize = 4096;
-
-/// `round(255 · √(i / GAMMA_STEPS))`: gamma-2 encoding of linear intensities.
-static GAMMA: [u8; GAMMA_STEPS + 1] = {
-    let mut t = [0u8; GAMMA_STEPS + 1];
-    let mut i = 0;
-    while i <= GAMMA_STEPS {
-        // Integer square root of i·255²/STEPS, rounded: the largest r with r² ≤ x, then + 1
-        // when (r + ½)² ≤ x.
-        let x = (i as u64 * 255 * 255 * 4) / GAMMA_STEPS as u64; // 4·(255² · i / STEPS)
-        let mut r = 0u64;
-        while (r + 1) * (r + 1) <= x {
-            r += 1;
-        }
-        // r = ⌊2 · 255 · √(i/STEPS)⌋; halve with rounding.
-        t[i] = r.div_ceil(2) as u8;
-        i += 1;
-    }
-    t
-};
-
 /// The texture factor in `[0.6, 1.0]` at texture-frame point `q`.
-fn pattern(kind: Pattern, scale: f32, q: &Point3<f32>) -> f32 {
+pub(crate) fn pattern(kind: Pattern, scale: f32, q: &Point3<f32>) -> f32 {
     let s = 1.0 / scale.max(1e-4);
     match kind {
         Pattern::Plain => 1.0,
         Pattern::Checker => {
-            let k = (q.x * s).floor() as i64 + (q.y * s).floor() as i64 + (q.z * s).floor() as i64;
+            let k = floor(q.x * s) as i64 + floor(q.y * s) as i64 + floor(q.z * s) as i64;
             if k.rem_euclid(2) == 0 { 1.0 } else { 0.72 }
         }
         Pattern::Stripes => {
@@ -559,7 +649,7 @@ fn pattern(kind: Pattern, scale: f32, q: &Point3<f32>) -> f32 {
 
 /// Deterministic 3D value noise in `[0, 1]` (trilinear over a hashed lattice).
 fn value_noise(x: f32, y: f32, z: f32) -> f32 {
-    let (xi, yi, zi) = (x.floor(), y.floor(), z.floor());
+    let (xi, yi, zi) = (floor(x), floor(y), floor(z));
     let (fx, fy, fz) = (x - xi, y - yi, z - zi);
     // A cheap 32-bit integer hash of the lattice point (Wang-style avalanche).
     let hash = |i: i64, j: i64, k: i64| {
@@ -707,14 +797,5 @@ mod tests {
         let (w, h) = (up.intrinsics.width as usize, up.intrinsics.height as usize);
         assert_eq!(r.ids[(h / 2) * w + w / 2], 1);
         assert!(r.truncated[0]);
-    }
-
-    #[test]
-    fn gamma_table_matches_the_formula() {
-        for (i, &g) in GAMMA.iter().enumerate().step_by(37) {
-            let want = 255.0 * (i as f64 / GAMMA_STEPS as f64).sqrt();
-            assert!((g as f64 - want).abs() <= 0.51, "{i}: {g} vs {want}");
-        }
-        assert_eq!((GAMMA[0], GAMMA[GAMMA_STEPS]), (0, 255));
     }
 }

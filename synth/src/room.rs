@@ -1,6 +1,11 @@
 //! Rooms and furniture placement: walls, floor and ceiling; furniture dropped with random yaw
 //! and settled by rapier3d; small objects on tables and counters.
 //!
+//! With a textured asset library ([`crate::furniture::FurnitureLibrary::assets`]), rooms are
+//! typed rooms instead ([`crate::layout`]): the same planner and physics, furniture arranged
+//! by room type, textured floor and walls ([`Room::surface_materials`]). Without one (the
+//! default) generation is exactly what it always was.
+//!
 //! The physics runs single-threaded (rapier3d without its `parallel` feature) for a fixed
 //! number of steps, so placement is a pure function of the seed. glam types (rapier/parry) are
 //! converted to and from nalgebra only in this module's physics boundary helpers.
@@ -16,6 +21,8 @@ use rapier3d::pipeline::PhysicsWorld;
 
 use crate::error::{Result, SynthError, config_err};
 use crate::furniture::{FurnitureLibrary, FurnitureModel, Placement};
+use crate::layout::RoomType;
+use crate::material::Material;
 use crate::mesh::Mesh;
 use crate::rng::SynthRng;
 
@@ -169,6 +176,14 @@ pub struct Room {
     pub objects: Vec<PlacedObject>,
     /// Appearance of floor, ceiling and walls.
     pub surfaces: [Appearance; 3],
+    /// Textured materials of floor, ceiling and walls; `None` draws the procedural
+    /// [`Room::surfaces`] appearance (every surface of a room without an asset library).
+    pub surface_materials: [Option<Material>; 3],
+    /// One texture repeat `[along u, along v]`, metres, of each surface material (see
+    /// [`Room::surfaces_inward`]); unused without a material.
+    pub surface_tile_m: [[f64; 2]; 3],
+    /// The room type of a room built from an asset library; `None` for generic rooms.
+    pub kind: Option<RoomType>,
 }
 
 /// Thickness of the wall, floor and ceiling slabs, metres.
@@ -197,44 +212,97 @@ impl Room {
 
     /// The six inner surfaces (floor, ceiling, four walls) as single quads facing into the
     /// room, with their appearance index: what the renderer draws (one layer per pixel).
+    ///
+    /// A surface with a material ([`Room::surface_materials`]) also gets texture coordinates
+    /// (metres divided by [`Room::surface_tile_m`], so one repeat per tile; wrapping) and the
+    /// material: the floor and ceiling map `(x, z)`; a wall maps (distance along the wall, to
+    /// the right as seen from inside the room; height), so wall textures are upright and not
+    /// mirrored. Without a material the quads are plain, as they always were.
     pub fn surfaces_inward(&self) -> Vec<(Mesh, usize)> {
         let [w, h, d] = self.size_m;
-        let quad = |c: [[f64; 3]; 4]| Mesh {
-            positions: c.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect(),
-            triangles: vec![[0, 1, 2], [0, 2, 3]],
-            ..Mesh::default()
+        // `uv` maps a corner to its metres `(u, v)` on the surface.
+        let quad = |c: [[f64; 3]; 4], surface: usize, uv: &dyn Fn([f64; 3]) -> [f64; 2]| {
+            let mut m = Mesh {
+                positions: c.iter().map(|p| Point3::new(p[0], p[1], p[2])).collect(),
+                triangles: vec![[0, 1, 2], [0, 2, 3]],
+                ..Mesh::default()
+            };
+            if let Some(mat) = &self.surface_materials[surface] {
+                let tile = self.surface_tile_m[surface];
+                m.uvs = c
+                    .iter()
+                    .map(|p| {
+                        let [u, v] = uv(*p);
+                        [(u / tile[0]) as f32, (v / tile[1]) as f32]
+                    })
+                    .collect();
+                m.triangle_materials = vec![0, 0];
+                m.materials = vec![mat.clone()];
+            }
+            m
         };
+        let flat = |p: [f64; 3]| [p[0], p[2]];
         vec![
             (
-                quad([[0.0, 0.0, 0.0], [0.0, 0.0, d], [w, 0.0, d], [w, 0.0, 0.0]]),
+                quad(
+                    [[0.0, 0.0, 0.0], [0.0, 0.0, d], [w, 0.0, d], [w, 0.0, 0.0]],
+                    0,
+                    &flat,
+                ),
                 0,
             ),
             (
-                quad([[0.0, h, 0.0], [w, h, 0.0], [w, h, d], [0.0, h, d]]),
+                quad(
+                    [[0.0, h, 0.0], [w, h, 0.0], [w, h, d], [0.0, h, d]],
+                    1,
+                    &flat,
+                ),
                 1,
             ),
             (
-                quad([[0.0, 0.0, 0.0], [0.0, h, 0.0], [0.0, h, d], [0.0, 0.0, d]]),
+                quad(
+                    [[0.0, 0.0, 0.0], [0.0, h, 0.0], [0.0, h, d], [0.0, 0.0, d]],
+                    2,
+                    &|p| [d - p[2], p[1]],
+                ),
                 2,
             ),
             (
-                quad([[w, 0.0, 0.0], [w, 0.0, d], [w, h, d], [w, h, 0.0]]),
+                quad(
+                    [[w, 0.0, 0.0], [w, 0.0, d], [w, h, d], [w, h, 0.0]],
+                    2,
+                    &|p| [p[2], p[1]],
+                ),
                 2,
             ),
             (
-                quad([[0.0, 0.0, 0.0], [w, 0.0, 0.0], [w, h, 0.0], [0.0, h, 0.0]]),
+                quad(
+                    [[0.0, 0.0, 0.0], [w, 0.0, 0.0], [w, h, 0.0], [0.0, h, 0.0]],
+                    2,
+                    &|p| [p[0], p[1]],
+                ),
                 2,
             ),
             (
-                quad([[0.0, 0.0, d], [0.0, h, d], [w, h, d], [w, 0.0, d]]),
+                quad(
+                    [[0.0, 0.0, d], [0.0, h, d], [w, h, d], [w, 0.0, d]],
+                    2,
+                    &|p| [w - p[0], p[1]],
+                ),
                 2,
             ),
         ]
     }
 
     /// Generates a furnished room from a seed.
+    ///
+    /// With an asset library ([`FurnitureLibrary::assets`]) the room is a typed room
+    /// ([`crate::layout::generate`]); otherwise the generic furnished room below.
     pub fn generate(seed: u64, library: &FurnitureLibrary, config: &RoomConfig) -> Result<Room> {
         config.validate()?;
+        if let Some(assets) = &library.assets {
+            return crate::layout::generate(seed, assets, config);
+        }
         if library.models.is_empty() {
             return Err(SynthError::Generation {
                 reason: "the furniture library is empty".into(),
@@ -248,6 +316,7 @@ impl Room {
             w,
             d,
             items: Vec::new(),
+            flat_bases: false,
         };
 
         let by_cat = |name: &str| {
@@ -420,6 +489,9 @@ impl Room {
             size_m: [w, h, d],
             objects,
             surfaces: [floor, ceiling, wall],
+            surface_materials: [None, None, None],
+            surface_tile_m: [[1.0; 2]; 3],
+            kind: None,
         })
     }
 }
@@ -450,12 +522,12 @@ fn small_weight(m: &FurnitureModel) -> f64 {
     }
 }
 
-fn jitter_colour(rng: &mut SynthRng, base: [f32; 3]) -> [f32; 3] {
+pub(crate) fn jitter_colour(rng: &mut SynthRng, base: [f32; 3]) -> [f32; 3] {
     let k = rng.range(0.85, 1.15) as f32;
     base.map(|c| (c * k * rng.range(0.92, 1.08) as f32).clamp(0.02, 1.0))
 }
 
-fn category_colour(rng: &mut SynthRng, m: &FurnitureModel) -> Appearance {
+pub(crate) fn category_colour(rng: &mut SynthRng, m: &FurnitureModel) -> Appearance {
     let (base, pattern, scale): ([f32; 3], Pattern, f32) = match m.category.map(|c| c.name()) {
         Some("chair") | Some("dining table") => ([0.45, 0.3, 0.18], Pattern::Stripes, 0.05),
         Some("couch") | Some("bed") => ([0.3, 0.38, 0.55], Pattern::Checker, 0.08),
@@ -495,38 +567,55 @@ fn category_colour(rng: &mut SynthRng, m: &FurnitureModel) -> Appearance {
 }
 
 /// A size `[w, d, h]` drawn from the model's distribution.
-fn sample_size(rng: &mut SynthRng, m: &FurnitureModel) -> [f64; 3] {
+pub(crate) fn sample_size(rng: &mut SynthRng, m: &FurnitureModel) -> [f64; 3] {
     let s = &m.size;
     [0, 1, 2].map(|i| rng.normal_clamped(s.mean_m[i], s.sd_m[i]))
 }
 
-struct PlanItem<'a> {
-    model: &'a FurnitureModel,
-    size: [f64; 3],
-    x: f64,
-    z: f64,
-    yaw: f64,
-    base_y: f64,
-    mesh_top: f64,
-    mesh: Arc<Mesh>,
-    on_floor: bool,
+pub(crate) struct PlanItem<'a> {
+    pub(crate) model: &'a FurnitureModel,
+    pub(crate) size: [f64; 3],
+    pub(crate) x: f64,
+    pub(crate) z: f64,
+    pub(crate) yaw: f64,
+    pub(crate) base_y: f64,
+    pub(crate) mesh_top: f64,
+    pub(crate) mesh: Arc<Mesh>,
+    pub(crate) on_floor: bool,
+    /// Mounted (a wall clock): kept exactly where planned, a fixed body in the physics.
+    pub(crate) fixed: bool,
 }
 
-struct Planner<'a> {
-    w: f64,
-    d: f64,
-    items: Vec<PlanItem<'a>>,
+pub(crate) struct Planner<'a> {
+    pub(crate) w: f64,
+    pub(crate) d: f64,
+    pub(crate) items: Vec<PlanItem<'a>>,
+    /// Asset-room physics: items on supports collide as their bounding boxes (scanned bowls
+    /// and mice have rounded, many-faceted bottoms that rock), fixed items (supports, mounted
+    /// objects) as their triangle meshes, floor items as hulls with a four-cornered base.
+    /// Off for generic rooms (their physics is pinned by the tests).
+    pub(crate) flat_bases: bool,
+}
+
+impl PlanItem<'_> {
+    /// The pose as planned (no drop): what a mounted item keeps.
+    fn planned_pose(&self) -> Isometry3<f64> {
+        Isometry3::from_parts(
+            Translation3::new(self.x, self.base_y, self.z),
+            UnitQuaternion::from_axis_angle(&Vector3::y_axis(), self.yaw),
+        )
+    }
 }
 
 impl<'a> Planner<'a> {
-    fn footprint(size: [f64; 3], x: f64, z: f64, yaw: f64) -> [f64; 4] {
+    pub(crate) fn footprint(size: [f64; 3], x: f64, z: f64, yaw: f64) -> [f64; 4] {
         let (s, c) = yaw.sin_cos();
         let hx = 0.5 * (c.abs() * size[0] + s.abs() * size[1]);
         let hz = 0.5 * (s.abs() * size[0] + c.abs() * size[1]);
         [x - hx, z - hz, x + hx, z + hz]
     }
 
-    fn try_place(
+    pub(crate) fn try_place(
         &mut self,
         model: &'a FurnitureModel,
         size: [f64; 3],
@@ -549,7 +638,7 @@ impl<'a> Planner<'a> {
         true
     }
 
-    fn place_against_wall(
+    pub(crate) fn place_against_wall(
         &mut self,
         rng: &mut SynthRng,
         model: &'a FurnitureModel,
@@ -590,7 +679,7 @@ impl<'a> Planner<'a> {
         false
     }
 
-    fn push(
+    pub(crate) fn push(
         &mut self,
         model: &'a FurnitureModel,
         size: [f64; 3],
@@ -617,11 +706,12 @@ impl<'a> Planner<'a> {
             mesh_top,
             mesh,
             on_floor: base_y == 0.0,
+            fixed: false,
         });
     }
 
     /// Drops every item by `drop_height_m` and runs the physics for `settle_steps` steps.
-    fn settle(
+    pub(crate) fn settle(
         self,
         config: &RoomConfig,
         rng: &mut SynthRng,
@@ -668,14 +758,56 @@ impl<'a> Planner<'a> {
         );
         let mut handles = Vec::with_capacity(self.items.len());
         for it in &self.items {
-            let pts: Vec<Vector> = it.mesh.positions.iter().map(to_glam_point).collect();
-            let collider = ColliderBuilder::convex_hull(&pts)
-                .ok_or_else(|| SynthError::Generation {
+            let mut pts: Vec<Vector> = it.mesh.positions.iter().map(to_glam_point).collect();
+            if self.flat_bases
+                && it.on_floor
+                && !it.fixed
+                && let Some((lo, hi)) = it.mesh.bounds()
+            {
+                // A four-cornered base: parry's polyhedral contacts use at most 4 vertices of
+                // a face, and an asset's many-sided bottom face sank into the floor. The
+                // points of the lowest centimetre give way to the bounds' bottom rectangle.
+                pts.retain(|p| p.y as f64 > lo.y + 0.01);
+                for (x, z) in [(lo.x, lo.z), (hi.x, lo.z), (hi.x, hi.z), (lo.x, hi.z)] {
+                    pts.push(to_glam_point(&Point3::new(x, lo.y, z)));
+                }
+            }
+            let collider = match it.mesh.bounds() {
+                // Small objects of asset rooms: their bounding box. Scanned bowls and mice
+                // have rounded, many-faceted bottoms that rock and sink into a table's hull;
+                // a box stands flat and encloses the mesh.
+                Some((lo, hi)) if self.flat_bases && !it.on_floor && !it.fixed => {
+                    let c = nalgebra::center(&lo, &hi);
+                    let half = 0.5 * (hi - lo);
+                    ColliderBuilder::cuboid(
+                        (half.x as f32).max(1e-3),
+                        (half.y as f32).max(1e-3),
+                        (half.z as f32).max(1e-3),
+                    )
+                    .translation(to_glam_point(&c))
+                }
+                // Fixed items of asset rooms (supports, mounted objects): their triangles.
+                // parry's polyhedral contacts use at most 4 vertices of a face, so small
+                // objects on a round table's many-sided hull top sink through it.
+                _ if self.flat_bases && it.fixed => {
+                    ColliderBuilder::trimesh(pts.clone(), it.mesh.triangles.clone()).map_err(
+                        |e| SynthError::Generation {
+                            reason: format!("{}: trimesh collider: {e}", it.model.name),
+                        },
+                    )?
+                }
+                _ => ColliderBuilder::convex_hull(&pts).ok_or_else(|| SynthError::Generation {
                     reason: format!("{}: no convex hull", it.model.name),
-                })?
-                .friction(0.8)
-                .restitution(0.0)
-                .density(if it.on_floor { 300.0 } else { 600.0 });
+                })?,
+            }
+            .friction(0.8)
+            .restitution(0.0);
+            let collider = collider.density(if it.on_floor { 300.0 } else { 600.0 });
+            if it.fixed {
+                let body = RigidBodyBuilder::fixed().pose(to_glam_pose(&it.planned_pose()));
+                handles.push(world.insert(body, collider).0);
+                continue;
+            }
             let pose = Pose::from_parts(
                 Vector::new(
                     it.x as f32,
@@ -701,7 +833,11 @@ impl<'a> Planner<'a> {
                 .ok_or_else(|| SynthError::Generation {
                     reason: "lost a rigid body".into(),
                 })?;
-            let pose = from_glam_pose(body.position());
+            let pose = if it.fixed {
+                it.planned_pose()
+            } else {
+                from_glam_pose(body.position())
+            };
             out.push(PlacedObject {
                 id: 0,
                 name: it.model.name.clone(),
@@ -750,7 +886,7 @@ pub(crate) fn from_glam_pose(pose: &Pose) -> Isometry3<f64> {
 }
 
 #[cfg(test)]
-mod tests {
+pub(crate) mod tests {
     use super::*;
 
     /// Largest accepted interpenetration between settled objects, metres (rapier's allowed
@@ -759,7 +895,7 @@ mod tests {
     /// Largest gap between an object and what it rests on.
     const REST_TOLERANCE_M: f32 = 0.01;
 
-    fn world_min_max_y(o: &PlacedObject) -> (f64, f64) {
+    pub(crate) fn world_min_max_y(o: &PlacedObject) -> (f64, f64) {
         o.mesh
             .positions
             .iter()
@@ -769,7 +905,12 @@ mod tests {
             })
     }
 
-    fn check_room(room: &Room) {
+    pub(crate) fn check_room(room: &Room) {
+        check_room_except(room, &|_| false);
+    }
+
+    /// [`check_room`], with `mounted` objects (wall clocks) exempt from the resting check.
+    pub(crate) fn check_room_except(room: &Room, mounted: &dyn Fn(&PlacedObject) -> bool) {
         let hulls: Vec<_> = room.objects.iter().map(|o| o.hull().unwrap()).collect();
         for i in 0..room.objects.len() {
             for j in (i + 1)..room.objects.len() {
@@ -795,7 +936,7 @@ mod tests {
         }
         for (i, o) in room.objects.iter().enumerate() {
             let (lo, _) = world_min_max_y(o);
-            if lo.abs() < REST_TOLERANCE_M as f64 {
+            if lo.abs() < REST_TOLERANCE_M as f64 || mounted(o) {
                 continue;
             }
             assert!(lo > 0.0, "{} sinks into the floor ({lo})", o.name);

@@ -33,9 +33,9 @@ fn imported(tmp: &Path) -> PathBuf {
     let (code, _, stderr) = ardet(&[
         "import",
         "realdata",
-        realdata().to_str().unwrap(),
+        realdata().to_str().expect("UTF-8 path"),
         "--out",
-        out.to_str().unwrap(),
+        out.to_str().expect("UTF-8 path"),
     ]);
     assert_eq!(code, 0, "{stderr}");
     out

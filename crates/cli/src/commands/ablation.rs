@@ -1,5 +1,6 @@
 //! `ardet ablation`: the paper's ablation (Tables 1 and 2) on synthetic or recorded sessions.
 
+use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::time::Instant;
 
@@ -38,6 +39,12 @@ pub struct Args {
     /// filter and the map do to each of the detector's boxes (best on a few real frames).
     #[arg(long)]
     pub list_detections: bool,
+    /// Also print where each row's errors go (TIDE, Bolya et al. 2020: classification,
+    /// localisation, both, duplicate, background, missed, as dAP at IoU .5 and counts), and
+    /// which of the baseline's errors and true positives the scale filter and the map
+    /// penalise; writes tide.json.
+    #[arg(long)]
+    pub tide: bool,
 }
 
 /// Where the sessions and the detector come from (shared with `ardet sweep`).
@@ -58,6 +65,10 @@ pub struct DataArgs {
     /// Recorded sessions instead: a session folder (with session.json) or a folder of them.
     #[arg(long, value_name = "DIR")]
     pub from: Option<PathBuf>,
+    /// Synthetic sessions in typed rooms built from a textured asset library (e.g.
+    /// ../shared/assets) instead of the shipped untextured furniture.
+    #[arg(long, value_name = "DIR", conflicts_with = "from")]
+    pub assets: Option<PathBuf>,
     /// A scale database (TOML, DESIGN §5.2) replacing the shipped one.
     #[arg(long, value_name = "FILE")]
     pub scale_db: Option<PathBuf>,
@@ -190,6 +201,9 @@ impl DataArgs {
     /// The synthetic configuration these options imply (images only for a real model).
     pub fn synth_config(&self) -> SynthConfig {
         let mut config = SynthConfig::default();
+        if let Some(dir) = &self.assets {
+            config.furniture = ardet_synth::generate::FurnitureSource::Assets(dir.clone());
+        }
         config.render.images = matches!(self.detector, DetectorArg::Onnx(_));
         if let Some(n) = self.frames {
             config.trajectory.frames = [n, n];
@@ -301,6 +315,16 @@ pub fn run(args: &Args) -> Result<()> {
     let report = Report::new(report_rows)?.with_histogram_row(histogram_row);
     let files = report.write(&args.out)?;
     println!("{}", report.tables());
+    if args.tide {
+        let (text, json) = tide_breakdown(&sessions, &rows)?;
+        println!("{text}");
+        std::fs::create_dir_all(&args.out)
+            .with_context(|| format!("creating {}", args.out.display()))?;
+        let path = args.out.join("tide.json");
+        std::fs::write(&path, serde_json::to_string_pretty(&json)? + "\n")
+            .with_context(|| format!("writing {}", path.display()))?;
+        eprintln!("wrote {}", path.display());
+    }
     eprintln!(
         "{} sessions, {n_frames} frames; data {:.1} s, total {:.1} s",
         sessions.len(),
@@ -317,6 +341,124 @@ pub fn run(args: &Args) -> Result<()> {
         results_dir.display()
     );
     Ok(())
+}
+
+/// TIDE per row (each in its own frame), and what SF and OSM do to the errors of the row
+/// without them: the text tables and the JSON of `--tide`.
+fn tide_breakdown(sessions: &[Session], rows: &[RowResult]) -> Result<(String, serde_json::Value)> {
+    use ardet_eval::tide::{DetectionOutcome, TideConfig, TideError, tide};
+    use std::fmt::Write as _;
+    let gt_original = coco_ground_truth(sessions, Frame::Original)?;
+    let gt_upright = coco_ground_truth(sessions, Frame::Upright)?;
+    let mut text = String::from(
+        "Where the errors go (TIDE at IoU .5: dAP = AP gained by fixing only that error type; n = count)\n",
+    );
+    let _ = write!(text, "{:<22} {:>6}", "Configuration", "AP50");
+    for e in TideError::ALL {
+        let _ = write!(text, " {:>11}", e.name());
+    }
+    let _ = writeln!(text, " {:>8} {:>8}", "FalsePos", "FalseNeg");
+    let mut json_rows = Vec::new();
+    let mut reports = Vec::new();
+    for row in rows {
+        let gt = if row.spec.modules.orientation {
+            &gt_upright
+        } else {
+            &gt_original
+        };
+        let r = tide(gt, &row.detections, TideConfig::default());
+        let _ = write!(text, "{:<22} {:>6.1}", row.spec.name, r.ap);
+        for e in TideError::ALL {
+            let cell = format!("{:.1} ({})", r.main[&e], r.counts[&e]);
+            let _ = write!(text, " {cell:>11}");
+        }
+        let _ = writeln!(text, " {:>8.1} {:>8.1}", r.false_pos, r.false_neg);
+        json_rows.push(serde_json::json!({
+            "row": row.spec.name,
+            "frame": if row.spec.modules.orientation { "upright" } else { "original" },
+            "ap50": r.ap,
+            "dap": TideError::ALL.iter().map(|e| (e.name(), r.main[e])).collect::<BTreeMap<_, _>>(),
+            "counts": TideError::ALL.iter().map(|e| (e.name(), r.counts[e])).collect::<BTreeMap<_, _>>(),
+            "false_pos": r.false_pos,
+            "false_neg": r.false_neg,
+        }));
+        reports.push(r);
+    }
+    // What each module does to the baseline's detections: the same boxes, rescored.
+    let mut effects = Vec::new();
+    let _ = writeln!(
+        text,
+        "\nWhat the modules do to the baseline's detections (by TIDE outcome in the baseline; SF: share with p_scale < 1; OSM: mean p_map)"
+    );
+    for row in rows {
+        let m = row.spec.modules;
+        if !(m.scale_filter || m.semantic_map) {
+            continue;
+        }
+        let Some(b) = rows.iter().position(|r| {
+            r.spec.modules.orientation == m.orientation
+                && !r.spec.modules.scale_filter
+                && !r.spec.modules.semantic_map
+        }) else {
+            continue;
+        };
+        let (base, this) = (&rows[b], row);
+        let aligned = base.detections.len() == this.detections.len()
+            && base
+                .detections
+                .iter()
+                .zip(&this.detections)
+                .all(|(x, y)| x.image_id == y.image_id && x.bbox == y.bbox);
+        if !aligned {
+            let _ = writeln!(
+                text,
+                "{}: detections differ from {} (--min-score drops different boxes): not compared",
+                row.spec.name, base.spec.name
+            );
+            continue;
+        }
+        let _ = writeln!(text, "{} vs {}", row.spec.name, base.spec.name);
+        let mut per_kind = Vec::new();
+        // The baseline's outcomes worth following: true positives and every detection error.
+        let kinds: Vec<(&str, DetectionOutcome)> =
+            std::iter::once(("TP", DetectionOutcome::TruePositive))
+                .chain(
+                    TideError::ALL
+                        .into_iter()
+                        .filter(|e| *e != TideError::Miss)
+                        .map(|e| (e.name(), DetectionOutcome::Error(e))),
+                )
+                .collect();
+        for (name, outcome) in &kinds {
+            let idx: Vec<usize> = (0..base.detections.len())
+                .filter(|&k| reports[b].outcomes[k] == *outcome)
+                .collect();
+            if idx.is_empty() {
+                continue;
+            }
+            let penalised = idx.iter().filter(|&&k| this.factors[k].0 < 1.0).count();
+            let mean_p_map = idx.iter().map(|&k| this.factors[k].1).sum::<f64>() / idx.len() as f64;
+            let mut line = format!("  {name:<5} n={:<6}", idx.len());
+            if m.scale_filter {
+                let share = 100.0 * penalised as f64 / idx.len() as f64;
+                let _ = write!(line, " SF penalises {share:>5.1} %");
+            }
+            if m.semantic_map {
+                let _ = write!(line, "   mean p_map {mean_p_map:.3}");
+            }
+            let _ = writeln!(text, "{line}");
+            per_kind.push(serde_json::json!({
+                "outcome": name, "n": idx.len(),
+                "sf_penalised_fraction": penalised as f64 / idx.len() as f64,
+                "mean_p_map": mean_p_map,
+            }));
+        }
+        effects.push(serde_json::json!({"row": row.spec.name, "baseline": base.spec.name, "by_outcome": per_kind}));
+    }
+    Ok((
+        text,
+        serde_json::json!({"config": {"pos_threshold": 0.5, "background_threshold": 0.1, "max_dets": 100}, "rows": json_rows, "module_effects": effects}),
+    ))
 }
 
 /// The session names the listing shows: folder names with `--from`, else `room_NN`.

@@ -57,8 +57,14 @@ struct GenerateArgs {
     #[arg(long, default_value_t = 480)]
     height: u32,
     /// Furniture folder of OBJ files (default: the shipped fixtures/furniture).
-    #[arg(long)]
+    #[arg(long, conflicts_with = "assets")]
     furniture: Option<PathBuf>,
+    /// A textured asset library (e.g. ../shared/assets: index.json, models/<category>/...,
+    /// textures/): typed rooms (living room, bedroom, kitchen, dining room, bathroom, office)
+    /// of textured models with textured floors and walls. Renders made from it must credit
+    /// the library's attributions (its README / index.json).
+    #[arg(long, value_name = "DIR")]
+    assets: Option<PathBuf>,
     /// A real phone trajectory (ARKit/ARCore text file) that drives speed and jitter.
     #[arg(long)]
     motion: Option<PathBuf>,
@@ -180,6 +186,9 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
     }
     if let Some(dir) = &a.furniture {
         config.furniture = FurnitureSource::Dir(dir.clone());
+    }
+    if let Some(dir) = &a.assets {
+        config.furniture = FurnitureSource::Assets(dir.clone());
     }
     let library = config.furniture.load()?;
     let pool = rayon::ThreadPoolBuilder::new()
