@@ -60,6 +60,11 @@ fn synth_with_assets_writes_rendered_sessions_with_3d_boxes() {
         assert_eq!(o["extent_m"].as_array().map(Vec::len), Some(3));
         assert!(o["world_from_object"]["translation_m"].is_array());
     }
+    let credits = std::fs::read_to_string(out.join("ATTRIBUTION.txt")).unwrap();
+    assert!(
+        credits.contains("Kenney") && credits.contains("CC-BY-3.0"),
+        "{credits}"
+    );
     for i in 0..3 {
         let img = image::open(out.join(format!("room_00/images/{i:06}.png"))).unwrap();
         assert_eq!((img.width(), img.height()), (160, 120));

@@ -237,6 +237,18 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
         frames += f;
         instances += n;
     }
+    if let Some(assets) = &library.assets {
+        // Renders made from the library must credit it: the credits travel with the data.
+        let path = out.join("ATTRIBUTION.txt");
+        let text = format!(
+            "The renders in these sessions use models and textures of {}:\n{}\n",
+            a.assets
+                .as_deref()
+                .map_or(String::new(), |d| d.display().to_string()),
+            assets.attributions().join("\n")
+        );
+        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
+    }
     println!(
         "{} rooms, {frames} frames, {instances} GT instances (original view) in {:.1} s -> {}",
         a.rooms,
