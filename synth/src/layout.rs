@@ -50,9 +50,7 @@ use crate::error::{Result, SynthError};
 use crate::furniture::{CATALOG, FurnitureModel, Placement, SizeDistribution};
 use crate::material::Material;
 use crate::rng::SynthRng;
-use crate::room::{
-    Appearance, Pattern, PlanItem, Planner, Room, RoomConfig, jitter_colour, sample_size,
-};
+use crate::room::{PlanItem, Planner, Room, RoomConfig, sample_size};
 
 /// The kind of room built from an asset library (see the [module docs](self)).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
@@ -640,21 +638,7 @@ pub fn generate_typed(
         o.id = i as u32;
     }
     let mut srng = SynthRng::derive(seed, 2);
-    let floor = Appearance {
-        colour: jitter_colour(&mut srng, [0.55, 0.4, 0.28]),
-        pattern: Pattern::Stripes,
-        pattern_scale_m: 0.15,
-    };
-    let ceiling = Appearance {
-        colour: [0.9, 0.9, 0.88],
-        pattern: Pattern::Plain,
-        pattern_scale_m: 1.0,
-    };
-    let wall = Appearance {
-        colour: jitter_colour(&mut srng, [0.8, 0.78, 0.72]),
-        pattern: Pattern::Noise,
-        pattern_scale_m: 0.5,
-    };
+    let [floor, ceiling, wall] = crate::room::procedural_surfaces(&mut srng);
     let floor_weight = |t: &SurfaceTexture| {
         let n = t.name.as_str();
         let k = match kind {

@@ -470,21 +470,7 @@ impl Room {
             o.id = i as u32;
         }
         let mut srng = SynthRng::derive(seed, 2);
-        let floor = Appearance {
-            colour: jitter_colour(&mut srng, [0.55, 0.4, 0.28]),
-            pattern: Pattern::Stripes,
-            pattern_scale_m: 0.15,
-        };
-        let ceiling = Appearance {
-            colour: [0.9, 0.9, 0.88],
-            pattern: Pattern::Plain,
-            pattern_scale_m: 1.0,
-        };
-        let wall = Appearance {
-            colour: jitter_colour(&mut srng, [0.8, 0.78, 0.72]),
-            pattern: Pattern::Noise,
-            pattern_scale_m: 0.5,
-        };
+        let [floor, ceiling, wall] = procedural_surfaces(&mut srng);
         Ok(Room {
             size_m: [w, h, d],
             objects,
@@ -883,6 +869,27 @@ pub(crate) fn from_glam_pose(pose: &Pose) -> Isometry3<f64> {
             r.w as f64, r.x as f64, r.y as f64, r.z as f64,
         )),
     )
+}
+
+/// The procedural floor, ceiling and wall appearances of a room (striped wood, plain white,
+/// noisy plaster, colours jittered from `rng`), in that order.
+pub(crate) fn procedural_surfaces(rng: &mut SynthRng) -> [Appearance; 3] {
+    let floor = Appearance {
+        colour: jitter_colour(rng, [0.55, 0.4, 0.28]),
+        pattern: Pattern::Stripes,
+        pattern_scale_m: 0.15,
+    };
+    let ceiling = Appearance {
+        colour: [0.9, 0.9, 0.88],
+        pattern: Pattern::Plain,
+        pattern_scale_m: 1.0,
+    };
+    let wall = Appearance {
+        colour: jitter_colour(rng, [0.8, 0.78, 0.72]),
+        pattern: Pattern::Noise,
+        pattern_scale_m: 0.5,
+    };
+    [floor, ceiling, wall]
 }
 
 #[cfg(test)]

@@ -2,30 +2,8 @@
 //! command-line contracts. The asset tests read `../shared/assets` beside the workspace and
 //! fail when it is missing.
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn assets() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/assets");
-    assert!(
-        p.join("index.json").is_file(),
-        "the asset library is missing: this test reads {} (../shared/assets beside the workspace)",
-        p.display()
-    );
-    p
-}
-
-fn ardet(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ardet"))
-        .args(args)
-        .output()
-        .expect("the ardet binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::{ardet, assets};
 
 #[test]
 fn synth_with_assets_writes_rendered_sessions_with_3d_boxes() {

@@ -1,31 +1,8 @@
 //! `ardet import`: the command-line contract, on the realdata folder beside the workspace
 //! (`../shared/realdata`; the test fails when it is missing).
 
-use std::path::{Path, PathBuf};
-use std::process::Command;
-
-fn realdata() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/realdata");
-    assert!(
-        p.join("index.json").is_file(),
-        "the realdata folder is missing: this test reads {} (../shared/realdata beside the \
-         workspace; research-only, never copied into the repository)",
-        p.display()
-    );
-    p
-}
-
-fn ardet(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ardet"))
-        .args(args)
-        .output()
-        .expect("the ardet binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::{ardet, realdata};
 
 #[test]
 fn import_writes_one_session_per_scene_and_reports_bad_input_in_one_line() {

@@ -3,30 +3,9 @@
 //! read `../shared/realdata` beside the workspace and fail when it is missing.
 
 use std::path::{Path, PathBuf};
-use std::process::Command;
 
-fn realdata() -> PathBuf {
-    let p = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../../shared/realdata");
-    assert!(
-        p.join("index.json").is_file(),
-        "the realdata folder is missing: this test reads {} (../shared/realdata beside the \
-         workspace; research-only, never copied into the repository)",
-        p.display()
-    );
-    p
-}
-
-fn ardet(args: &[&str]) -> (i32, String, String) {
-    let out = Command::new(env!("CARGO_BIN_EXE_ardet"))
-        .args(args)
-        .output()
-        .expect("the ardet binary runs");
-    (
-        out.status.code().unwrap_or(-1),
-        String::from_utf8_lossy(&out.stdout).into_owned(),
-        String::from_utf8_lossy(&out.stderr).into_owned(),
-    )
-}
+mod common;
+use common::{ardet, realdata};
 
 fn imported(tmp: &Path) -> PathBuf {
     let out = tmp.join("real");
@@ -114,6 +93,19 @@ fn study_sizes_prints_the_json_schema_and_writes_the_plot() {
         "0",
     ]);
     assert_eq!((code, stderr.lines().count()), (1, 1), "{stderr}");
+    // The one-command form imports into a temporary folder and gives the same numbers.
+    let (code, direct, stderr) = ardet(&[
+        "study",
+        "sizes",
+        "--realdata",
+        realdata().to_str().unwrap(),
+        "--trials",
+        "2",
+        "--out",
+        out.to_str().unwrap(),
+    ]);
+    assert_eq!(code, 0, "{stderr}");
+    assert_eq!(direct, table);
 }
 
 #[test]

@@ -37,8 +37,13 @@ pub enum Study {
 #[derive(Debug, clap::Args)]
 pub struct SizesArgs {
     /// An imported session folder, or a folder of them (with annotations.json).
-    #[arg(long, value_name = "DIR")]
-    pub from: PathBuf,
+    #[arg(long, value_name = "DIR", required_unless_present = "realdata")]
+    pub from: Option<PathBuf>,
+    /// The realdata folder itself (e.g. ../shared/realdata): import every frame with all its
+    /// points into a temporary folder first (what `ardet import realdata` writes), then study
+    /// it — the one-command form.
+    #[arg(long, value_name = "DIR", conflicts_with = "from")]
+    pub realdata: Option<PathBuf>,
     /// Sampled point counts, comma separated.
     #[arg(
         long,
@@ -83,8 +88,23 @@ fn sizes(args: &SizesArgs) -> Result<()> {
         Some(path) => ScaleDb::from_toml_file(path)?,
         None => ScaleDb::shipped(),
     };
-    let sessions = study::load_sessions(&args.from)
-        .with_context(|| format!("reading sessions from {}", args.from.display()))?;
+    let sessions = match (&args.from, &args.realdata) {
+        (Some(dir), _) => study::load_sessions(dir)
+            .with_context(|| format!("reading sessions from {}", dir.display()))?,
+        (None, Some(realdata)) => {
+            let tmp = std::env::temp_dir().join(format!("ardet-study-{}", std::process::id()));
+            let imported = ardet_realdata::import(
+                realdata,
+                ardet_realdata::Dataset::All,
+                ardet_realdata::ImportOptions::default(),
+                &tmp,
+            )
+            .and_then(|_| study::load_sessions(&tmp));
+            let _ = std::fs::remove_dir_all(&tmp);
+            imported.with_context(|| format!("importing {}", realdata.display()))?
+        }
+        (None, None) => bail!("give --from DIR (imported sessions) or --realdata DIR"),
+    };
     let config = StudyConfig {
         samples: args.points.clone(),
         trials: args.trials,

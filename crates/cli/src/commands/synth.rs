@@ -59,7 +59,7 @@ struct GenerateArgs {
     /// Furniture folder of OBJ files (default: the shipped fixtures/furniture).
     #[arg(long, conflicts_with = "assets")]
     furniture: Option<PathBuf>,
-    /// A textured asset library (e.g. ../shared/assets: index.json, models/<category>/...,
+    /// A textured asset library (e.g. ../shared/assets: `index.json`, `models/<category>/...`,
     /// textures/): typed rooms (living room, bedroom, kitchen, dining room, bathroom, office)
     /// of textured models with textured floors and walls. Renders made from it must credit
     /// the library's attributions (its README / index.json).
