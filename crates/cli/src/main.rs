@@ -115,7 +115,8 @@ enum Command {
     Import(commands::import::Args),
     /// Measurements on real captured data.
     ///
-    /// `ardet study sizes --from DIR [--points 100,300,1000] [--trials K] [--json]`: the
+    /// `ardet study sizes --from DIR | --realdata ../shared/realdata [--points 100,300,1000]
+    /// [--trials K] [--json]`: the
     /// metric size the scale filter computes from each ground-truth box (paper / depth /
     /// gravity estimator; all points, sampled points, depth map) against the objects' true
     /// size, per data set, with a log-log scatter plot. DIR comes from `ardet import`.
