@@ -299,43 +299,69 @@ impl Mesh {
         .map_err(|e| refuse(format!("cannot parse: {e}")))?;
         let mut mesh = Mesh::default();
         for model in &models {
-            let m = &model.mesh;
-            if m.positions.len() % 3 != 0 {
-                return Err(refuse(format!("object {:?}: ragged positions", model.name)));
-            }
-            let base = mesh.positions.len() as u32;
-            let n = (m.positions.len() / 3) as u32;
-            for (i, v) in m.positions.chunks_exact(3).enumerate() {
-                if !v.iter().all(|c| c.is_finite()) {
-                    return Err(refuse(format!(
-                        "object {:?}: vertex {} is not finite",
-                        model.name,
-                        i + 1
-                    )));
-                }
-                mesh.positions
-                    .push(Point3::new(v[0] as f64, v[1] as f64, v[2] as f64));
-            }
-            for t in m.indices.chunks_exact(3) {
-                if t.iter().any(|&i| i >= n) {
-                    return Err(refuse(format!(
-                        "object {:?}: face index out of range",
-                        model.name
-                    )));
-                }
-                mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
-            }
+            let (base, n) = mesh.push_tobj_positions(model).map_err(&refuse)?;
+            mesh.push_tobj_triangles(model, base, n).map_err(&refuse)?;
         }
-        if mesh.triangles.is_empty() {
-            return Err(refuse("no faces".into()));
-        }
-        if mesh.triangles.len() > MAX_TRIANGLES {
-            return Err(refuse(format!(
-                "{} triangles exceed the limit of {MAX_TRIANGLES}",
-                mesh.triangles.len()
-            )));
-        }
+        mesh.check_triangle_count().map_err(&refuse)?;
         mesh.normalised(import).map_err(refuse)
+    }
+
+    /// Appends a tobj model's vertex positions (checked finite); returns the index of its
+    /// first vertex in `self` and its vertex count. Shared by the plain and textured loaders.
+    pub(crate) fn push_tobj_positions(
+        &mut self,
+        model: &tobj::Model,
+    ) -> std::result::Result<(u32, u32), String> {
+        let m = &model.mesh;
+        if m.positions.len() % 3 != 0 {
+            return Err(format!("object {:?}: ragged positions", model.name));
+        }
+        let base = self.positions.len() as u32;
+        let n = (m.positions.len() / 3) as u32;
+        for (i, v) in m.positions.chunks_exact(3).enumerate() {
+            if !v.iter().all(|c| c.is_finite()) {
+                return Err(format!(
+                    "object {:?}: vertex {} is not finite",
+                    model.name,
+                    i + 1
+                ));
+            }
+            self.positions
+                .push(Point3::new(v[0] as f64, v[1] as f64, v[2] as f64));
+        }
+        Ok((base, n))
+    }
+
+    /// Appends a tobj model's triangles (indices checked below `n`, offset by `base`);
+    /// returns how many.
+    pub(crate) fn push_tobj_triangles(
+        &mut self,
+        model: &tobj::Model,
+        base: u32,
+        n: u32,
+    ) -> std::result::Result<usize, String> {
+        let before = self.triangles.len();
+        for t in model.mesh.indices.chunks_exact(3) {
+            if t.iter().any(|&i| i >= n) {
+                return Err(format!("object {:?}: face index out of range", model.name));
+            }
+            self.triangles.push([base + t[0], base + t[1], base + t[2]]);
+        }
+        Ok(self.triangles.len() - before)
+    }
+
+    /// A loaded mesh must have faces, and at most [`MAX_TRIANGLES`].
+    pub(crate) fn check_triangle_count(&self) -> std::result::Result<(), String> {
+        if self.triangles.is_empty() {
+            return Err("no faces".into());
+        }
+        if self.triangles.len() > MAX_TRIANGLES {
+            return Err(format!(
+                "{} triangles exceed the limit of {MAX_TRIANGLES}",
+                self.triangles.len()
+            ));
+        }
+        Ok(())
     }
 
     /// Applies the up axis and units of `import`, then grounds the mesh. Fails (with the

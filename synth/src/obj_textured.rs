@@ -25,11 +25,9 @@ use std::collections::HashMap;
 use std::path::{Component, Path, PathBuf};
 use std::sync::Arc;
 
-use nalgebra::Point3;
-
 use crate::error::{Result, SynthError};
 use crate::material::{Material, Texture, srgb_to_linear};
-use crate::mesh::{MAX_TRIANGLES, Mesh, ObjImport};
+use crate::mesh::{Mesh, ObjImport};
 
 /// Largest accepted texture side, texels (a 4096² RGBA texture is 64 MiB).
 pub const MAX_TEXTURE_SIDE: u32 = 4096;
@@ -247,22 +245,7 @@ impl Mesh {
         let mut any_uv = false;
         for model in &models {
             let m = &model.mesh;
-            if m.positions.len() % 3 != 0 {
-                return Err(refuse(format!("object {:?}: ragged positions", model.name)));
-            }
-            let n = (m.positions.len() / 3) as u32;
-            let base = mesh.positions.len() as u32;
-            for (i, v) in m.positions.chunks_exact(3).enumerate() {
-                if !v.iter().all(|c| c.is_finite()) {
-                    return Err(refuse(format!(
-                        "object {:?}: vertex {} is not finite",
-                        model.name,
-                        i + 1
-                    )));
-                }
-                mesh.positions
-                    .push(Point3::new(v[0] as f64, v[1] as f64, v[2] as f64));
-            }
+            let (base, n) = mesh.push_tobj_positions(model).map_err(&refuse)?;
             if m.texcoords.is_empty() {
                 mesh.uvs
                     .extend(std::iter::repeat_n([0.0f32; 2], n as usize));
@@ -301,26 +284,11 @@ impl Mesh {
                     (out_materials.len() - 1) as u32
                 }),
             };
-            for t in m.indices.chunks_exact(3) {
-                if t.iter().any(|&i| i >= n) {
-                    return Err(refuse(format!(
-                        "object {:?}: face index out of range",
-                        model.name
-                    )));
-                }
-                mesh.triangles.push([base + t[0], base + t[1], base + t[2]]);
-                mesh.triangle_materials.push(material);
-            }
+            let added = mesh.push_tobj_triangles(model, base, n).map_err(&refuse)?;
+            mesh.triangle_materials
+                .extend(std::iter::repeat_n(material, added));
         }
-        if mesh.triangles.is_empty() {
-            return Err(refuse("no faces".into()));
-        }
-        if mesh.triangles.len() > MAX_TRIANGLES {
-            return Err(refuse(format!(
-                "{} triangles exceed the limit of {MAX_TRIANGLES}",
-                mesh.triangles.len()
-            )));
-        }
+        mesh.check_triangle_count().map_err(&refuse)?;
         if materials.is_empty() && default_material.is_some() && !any_uv {
             // No MTL and no `vt`: a plain mesh, exactly what `load_obj` gives.
             mesh.uvs.clear();
