@@ -40,6 +40,10 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             let path = entry.expect("entry").path();
             if path.is_dir() {
                 stack.push(path);
+            } else if path.file_name().is_some_and(|n| n == ".ardet-output") {
+                // The marker of a committed output folder (crates/cli/src/output.rs), not an
+                // output of the ablation.
+                continue;
             } else {
                 let name = path
                     .strip_prefix(dir)

@@ -250,7 +250,11 @@ impl AssetLibrary {
         }
         let index_path = dir.join("index.json");
         let index: Option<IndexFile> = if index_path.exists() {
-            let text = std::fs::read_to_string(&index_path).map_err(io_err(&index_path))?;
+            let text = ardet_core::limits::read_text_file(
+                &index_path,
+                ardet_core::limits::MAX_TEXT_FILE_BYTES,
+            )
+            .map_err(io_err(&index_path))?;
             Some(
                 serde_json::from_str(&text).map_err(|e| SynthError::Manifest {
                     path: index_path.clone(),

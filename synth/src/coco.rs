@@ -73,8 +73,21 @@ pub fn write(path: &Path, gt: &[FrameGt], session: &Session, view: &str) -> Resu
 
 /// Reads a COCO file written by [`write()`] (annotations without the `ardet` member get
 /// neutral values: object id = annotation id, fully visible, not truncated, zeros).
+///
+/// The file is first checked by `ardet eval`'s own reader ([`ardet_eval::CocoInstances`]), so
+/// a session's ground truth obeys exactly the rules `ardet eval` enforces (finite boxes with
+/// `w, h ≥ 0`, `area ≥ 0`, known categories, unique ids...).
 pub fn read(path: &Path) -> Result<Vec<FrameGt>> {
-    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    let text = ardet_core::limits::read_text_file(path, ardet_core::limits::MAX_COCO_FILE_BYTES)
+        .map_err(io_err(path))?;
+    ardet_eval::CocoInstances::from_json_str(&path.display().to_string(), &text).map_err(|e| {
+        SynthError::Format {
+            path: path.to_path_buf(),
+            line: 0,
+            field: String::new(),
+            reason: format!("not valid COCO ground truth ({e})"),
+        }
+    })?;
     let root: Value = serde_json::from_str(&text).map_err(|e| SynthError::Format {
         path: path.to_path_buf(),
         line: e.line(),
@@ -91,8 +104,8 @@ pub fn read(path: &Path) -> Result<Vec<FrameGt>> {
         let f = format!("images[{i}]");
         frames.push(FrameGt {
             frame_index: c.u64(c.get(im, &f, "id")?, &format!("{f}.id"))?,
-            width: c.u64(c.get(im, &f, "width")?, &format!("{f}.width"))? as u32,
-            height: c.u64(c.get(im, &f, "height")?, &format!("{f}.height"))? as u32,
+            width: c.u32(c.get(im, &f, "width")?, &format!("{f}.width"))?,
+            height: c.u32(c.get(im, &f, "height")?, &format!("{f}.height"))?,
             instances: Vec::new(),
         });
     }
@@ -108,9 +121,9 @@ pub fn read(path: &Path) -> Result<Vec<FrameGt>> {
             .map_err(|e| c.err(&format!("{f}.bbox"), e.to_string()))?;
         let category = c.category(c.get(a, &f, "category_id")?, &format!("{f}.category_id"))?;
         let area_px = c.f64(c.get(a, &f, "area")?, &format!("{f}.area"))?;
-        let id = c.u64(c.get(a, &f, "id")?, &format!("{f}.id"))?;
+        let id = c.u32(c.get(a, &f, "id")?, &format!("{f}.id"))?;
         let mut g = GtInstance {
-            object_id: id as u32,
+            object_id: id,
             category,
             bbox,
             area_px,
@@ -122,7 +135,7 @@ pub fn read(path: &Path) -> Result<Vec<FrameGt>> {
         };
         if let Some(x) = a.get("ardet") {
             let p = format!("{f}.ardet");
-            g.object_id = c.u64(c.get(x, &p, "object_id")?, &format!("{p}.object_id"))? as u32;
+            g.object_id = c.u32(c.get(x, &p, "object_id")?, &format!("{p}.object_id"))?;
             g.visible_fraction = c.f64(
                 c.get(x, &p, "visible_fraction")?,
                 &format!("{p}.visible_fraction"),

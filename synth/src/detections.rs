@@ -12,7 +12,7 @@
 //! and probabilities outside `[0, 1]`, naming the file, line and field.
 
 use std::collections::BTreeMap;
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::Path;
 
 use ardet_core::{BBox, Category, Detection};
@@ -92,14 +92,29 @@ impl RecordedDetections {
         let path = dir.join(FILE_NAME);
         let file = std::fs::File::open(&path).map_err(io_err(&path))?;
         let mut recorded = Self::new();
-        for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
-            let line = line.map_err(io_err(&path))?;
+        let mut reader = std::io::BufReader::new(file);
+        let mut line = String::new();
+        let mut line_no = 0;
+        loop {
+            let more =
+                ardet_core::limits::read_line_limited(&mut reader, &mut line).map_err(|e| {
+                    SynthError::Format {
+                        path: path.clone(),
+                        line: line_no + 1,
+                        field: String::new(),
+                        reason: e.to_string(),
+                    }
+                })?;
+            if !more {
+                break;
+            }
+            line_no += 1;
             if line.trim().is_empty() {
                 continue;
             }
             let err = |field: &str, reason: String| SynthError::Format {
                 path: path.clone(),
-                line: i + 1,
+                line: line_no,
                 field: field.to_owned(),
                 reason,
             };
@@ -121,6 +136,16 @@ impl RecordedDetections {
             let dets = v["detections"]
                 .as_array()
                 .ok_or_else(|| err("detections", "expected an array".into()))?;
+            if dets.len() > ardet_core::limits::MAX_DETECTIONS_PER_FRAME {
+                return Err(err(
+                    "detections",
+                    format!(
+                        "{} detections: at most {} per frame (ardet_core::limits::MAX_DETECTIONS_PER_FRAME)",
+                        dets.len(),
+                        ardet_core::limits::MAX_DETECTIONS_PER_FRAME
+                    ),
+                ));
+            }
             let mut detections = Vec::with_capacity(dets.len());
             for (j, d) in dets.iter().enumerate() {
                 let field = |name: &str| format!("detections[{j}].{name}");

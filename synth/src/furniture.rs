@@ -790,7 +790,11 @@ impl FurnitureLibrary {
     pub fn load_dir(dir: &Path) -> Result<Self> {
         let manifest_path = dir.join("manifest.toml");
         let manifest = if manifest_path.exists() {
-            let text = std::fs::read_to_string(&manifest_path).map_err(io_err(&manifest_path))?;
+            let text = ardet_core::limits::read_text_file(
+                &manifest_path,
+                ardet_core::limits::MAX_CONFIG_FILE_BYTES,
+            )
+            .map_err(io_err(&manifest_path))?;
             let m: Manifest = toml::from_str(&text).map_err(|e| SynthError::Manifest {
                 path: manifest_path.clone(),
                 reason: e.to_string(),

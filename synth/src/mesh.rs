@@ -288,6 +288,7 @@ impl Mesh {
             ignore_points: true,
             ignore_lines: true,
         };
+        check_obj_size(path)?;
         // Materials are loaded on demand only; ignore them (and their absence) entirely.
         let (models, _materials) = tobj::load_obj_buf(
             &mut std::io::BufReader::new(
@@ -405,6 +406,19 @@ fn fmt4(x: f64) -> String {
         }
     }
     if s == "-0" { "0".into() } else { s }
+}
+
+/// OBJ files are parsed whole: refuse one beyond [`ardet_core::limits::MAX_TEXT_FILE_BYTES`]
+/// from its size, before tobj reads it.
+pub(crate) fn check_obj_size(path: &Path) -> Result<()> {
+    let len = std::fs::metadata(path)
+        .map_err(crate::error::io_err(path))?
+        .len();
+    ardet_core::limits::check_file_size("size", len, ardet_core::limits::MAX_TEXT_FILE_BYTES)
+        .map_err(|e| SynthError::Obj {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        })
 }
 
 #[cfg(test)]

@@ -194,6 +194,7 @@ impl Mesh {
         // error") and the MTL's path.
         let mtl_problem: RefCell<Option<SynthError>> = RefCell::new(None);
         let mtl_paths: RefCell<Vec<PathBuf>> = RefCell::new(Vec::new());
+        crate::mesh::check_obj_size(path)?;
         let file = std::fs::File::open(path).map_err(crate::error::io_err(path))?;
         let (models, materials) = tobj::load_obj_buf(
             &mut std::io::BufReader::new(file),

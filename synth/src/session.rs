@@ -35,7 +35,7 @@
 //! `/` separators and may not be absolute or contain `..`: a session file never reaches
 //! outside its folder. Both the reader and the writer refuse other paths.
 
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use ardet_core::{ArFrame, Category, DepthView, Gravity, ImageView, Intrinsics};
@@ -443,7 +443,8 @@ impl Session {
     /// truth is read when present.
     pub fn read(dir: &Path, load_images: bool) -> Result<Session> {
         let hp = dir.join("session.json");
-        let text = std::fs::read_to_string(&hp).map_err(io_err(&hp))?;
+        let text = ardet_core::limits::read_text_file(&hp, ardet_core::limits::MAX_TEXT_FILE_BYTES)
+            .map_err(io_err(&hp))?;
         let root: Value = serde_json::from_str(&text).map_err(|e| SynthError::Format {
             path: hp.clone(),
             line: e.line(),
@@ -481,7 +482,7 @@ impl Session {
             for (i, o) in arr.iter().enumerate() {
                 let f = format!("objects[{i}]");
                 objects.push(ObjectInfo {
-                    id: c.u64(c.get(o, &f, "id")?, &format!("{f}.id"))? as u32,
+                    id: c.u32(c.get(o, &f, "id")?, &format!("{f}.id"))?,
                     name: c
                         .str(c.get(o, &f, "name")?, &format!("{f}.name"))?
                         .to_owned(),
@@ -499,19 +500,42 @@ impl Session {
         }
         let fp = dir.join("frames.jsonl");
         let file = std::fs::File::open(&fp).map_err(io_err(&fp))?;
-        let mut frames = Vec::new();
-        for (i, line) in std::io::BufReader::new(file).lines().enumerate() {
-            let line = line.map_err(io_err(&fp))?;
+        let mut frames: Vec<SessionFrame> = Vec::new();
+        let mut reader = std::io::BufReader::new(file);
+        let mut line = String::new();
+        let mut line_no = 0;
+        while ardet_core::limits::read_line_limited(&mut reader, &mut line).map_err(|e| {
+            SynthError::Format {
+                path: fp.clone(),
+                line: line_no + 1,
+                field: String::new(),
+                reason: e.to_string(),
+            }
+        })? {
+            line_no += 1;
             if line.trim().is_empty() {
                 continue;
             }
             let c = Ctx {
                 path: &fp,
-                line: i + 1,
+                line: line_no,
             };
             let v: Value = serde_json::from_str(&line)
                 .map_err(|e| c.err("", format!("invalid JSON (truncated line?): {e}")))?;
             let mut frame = c.frame(&v)?;
+            // Lookups go by index (COCO image ids, recorded detections): a duplicate or a
+            // step back would silently pair a frame with another frame's data.
+            if let Some(prev) = frames.last()
+                && frame.index <= prev.index
+            {
+                return Err(c.err(
+                    "index",
+                    format!(
+                        "{} after {}: frame indices must be unique and increasing",
+                        frame.index, prev.index
+                    ),
+                ));
+            }
             if load_images && let Some(rel) = &frame.image_path {
                 frame.image = Some(read_png(&dir.join(rel))?);
             }
@@ -752,6 +776,13 @@ impl Ctx<'_> {
         })
     }
 
+    /// A non-negative integer that must fit in 32 bits (no wrapping `as` cast: issue 16 found
+    /// a `category_id` of 2³² + 62 read as 62).
+    pub(crate) fn u32(&self, v: &Value, field: &str) -> Result<u32> {
+        let x = self.u64(v, field)?;
+        u32::try_from(x).map_err(|_| self.err(field, format!("{x} does not fit in 32 bits")))
+    }
+
     pub(crate) fn str<'v>(&self, v: &'v Value, field: &str) -> Result<&'v str> {
         v.as_str()
             .ok_or_else(|| self.err(field, format!("expected a string, found {}", kind(v))))
@@ -780,8 +811,8 @@ impl Ctx<'_> {
                 .parse::<Category>()
                 .map_err(|e| self.err(field, e.to_string())),
             Value::Number(_) => {
-                let id = self.u64(v, field)?;
-                Category::try_from_coco_id(id as u32).map_err(|e| self.err(field, e.to_string()))
+                let id = self.u32(v, field)?;
+                Category::try_from_coco_id(id).map_err(|e| self.err(field, e.to_string()))
             }
             _ => Err(self.err(
                 field,
@@ -797,8 +828,8 @@ impl Ctx<'_> {
             fy: self.f64(g("fy")?, &format!("{field}.fy"))?,
             cx: self.f64(g("cx")?, &format!("{field}.cx"))?,
             cy: self.f64(g("cy")?, &format!("{field}.cy"))?,
-            width: self.u64(g("width")?, &format!("{field}.width"))? as u32,
-            height: self.u64(g("height")?, &format!("{field}.height"))? as u32,
+            width: self.u32(g("width")?, &format!("{field}.width"))?,
+            height: self.u32(g("height")?, &format!("{field}.height"))?,
         };
         k.validate().map_err(|e| self.err(field, e.to_string()))?;
         Ok(k)

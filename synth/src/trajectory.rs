@@ -95,10 +95,17 @@ impl Default for TrajectoryConfig {
 impl TrajectoryConfig {
     /// Checks the ranges.
     pub fn validate(&self) -> Result<()> {
-        if self.frames[0] == 0 || self.frames[0] > self.frames[1] {
+        if self.frames[0] == 0
+            || self.frames[0] > self.frames[1]
+            || self.frames[1] > ardet_core::limits::MAX_FRAMES
+        {
             return Err(config_err(
                 "trajectory.frames",
-                format!("{:?}: need 1 ≤ min ≤ max", self.frames),
+                format!(
+                    "{:?}: need 1 ≤ min ≤ max ≤ {} (ardet_core::limits::MAX_FRAMES)",
+                    self.frames,
+                    ardet_core::limits::MAX_FRAMES
+                ),
             ));
         }
         if !(self.fps.is_finite() && self.fps > 0.0) {
@@ -195,7 +202,9 @@ impl MotionProfile {
     /// columns) or ARCore lines (`timestamp_ns qx qy qz qw tx ty tz`, 8 columns). Both worlds
     /// are gravity-aligned with +Y up.
     pub fn load(path: &Path) -> Result<MotionProfile> {
-        let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+        let text =
+            ardet_core::limits::read_text_file(path, ardet_core::limits::MAX_TEXT_FILE_BYTES)
+                .map_err(io_err(path))?;
         let bad = |line: usize, reason: String| SynthError::Trajectory {
             path: path.to_path_buf(),
             line,
@@ -225,7 +234,10 @@ impl MotionProfile {
                         vals[1], vals[2], vals[3], vals[5], vals[6], vals[7], vals[9], vals[10],
                         vals[11],
                     );
-                    let q = UnitQuaternion::from_rotation_matrix(&Rotation3::from_matrix(&r));
+                    // Checked first: `Rotation3::from_matrix` never returns on some
+                    // matrices that are not rotations (issue 16).
+                    let q = ardet_core::conventions::rotation_from_matrix("rotation", &r)
+                        .map_err(|e| bad(line_no, e.to_string()))?;
                     (Point3::new(vals[4], vals[8], vals[12]), q)
                 }
                 8 => {
@@ -245,6 +257,8 @@ impl MotionProfile {
                     ));
                 }
             };
+            ardet_core::limits::check_point("position", &[p.x, p.y, p.z])
+                .map_err(|e| bad(line_no, e.to_string()))?;
             if let Some(last) = samples.last()
                 && t_s <= last.0
             {
@@ -255,6 +269,11 @@ impl MotionProfile {
         if samples.len() < 2 || samples[samples.len() - 1].0 - samples[0].0 < 3.0 {
             return Err(bad(0, "needs at least 3 s of poses".into()));
         }
+        // The span sets how many 1-s samples are kept: bounded before anything is allocated.
+        let span_s = samples[samples.len() - 1].0 - samples[0].0;
+        ardet_core::limits::check_duration("time span of the poses", span_s)
+            .map_err(|e| bad(0, e.to_string()))?;
+
         // Nearest sample at each whole second.
         let t0 = samples[0].0;
         let n_s = (samples[samples.len() - 1].0 - t0).floor() as usize + 1;

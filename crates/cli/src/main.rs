@@ -1,8 +1,6 @@
 //! `ardet`: run, check and benchmark AR-aware object detection from the command line.
 
-mod ablation;
-mod commands;
-
+use ardet_cli::commands;
 use clap::{Parser, Subcommand};
 
 /// ardet makes any off-the-shelf 2D object detector better inside a mobile AR session.

@@ -33,7 +33,8 @@ pub struct Intrinsics {
 }
 
 impl Intrinsics {
-    /// Validated intrinsics: focal lengths finite and > 0, principal point finite, size > 0.
+    /// Validated intrinsics: focal lengths finite and > 0, principal point finite, size > 0
+    /// and within [`crate::limits::check_image_size`].
     pub fn new(fx: f64, fy: f64, cx: f64, cy: f64, width: u32, height: u32) -> Result<Self> {
         let k = Intrinsics {
             fx,
@@ -56,7 +57,7 @@ impl Intrinsics {
         check_finite(|| "intrinsics.cy".into(), self.cy)?;
         check_positive(|| "intrinsics.width".into(), self.width as f64)?;
         check_positive(|| "intrinsics.height".into(), self.height as f64)?;
-        Ok(())
+        crate::limits::check_image_size("intrinsics", u64::from(self.width), u64::from(self.height))
     }
 
     /// `K` as a 3x3 matrix (`pixel_from_camera` on homogeneous coordinates).

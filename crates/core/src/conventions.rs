@@ -109,10 +109,14 @@ pub fn rotation_from_matrix(field: &str, m: &Matrix3<f64>) -> Result<UnitQuatern
     ))
 }
 
-/// Checks an isometry built elsewhere: finite translation, a finite unit quaternion.
+/// Checks an isometry built elsewhere: a finite translation within
+/// ±[`crate::limits::MAX_COORDINATE_M`], a finite unit quaternion.
 pub fn validate_isometry(field: &str, pose: &Isometry3<f64>) -> Result<()> {
     for (axis, c) in ["x", "y", "z"].iter().zip(pose.translation.vector.iter()) {
         check_finite(|| format!("{field}.translation.{axis}"), *c)?;
+        if c.abs() > crate::limits::MAX_COORDINATE_M {
+            crate::limits::check_coordinate(&format!("{field}.translation.{axis}"), *c)?;
+        }
     }
     let q = pose.rotation.as_ref();
     for (name, c) in ["i", "j", "k", "w"].iter().zip(q.coords.iter()) {

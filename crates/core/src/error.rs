@@ -116,6 +116,18 @@ pub enum Error {
         /// Values given.
         len: usize,
     },
+    /// A value outside the documented range of [`crate::limits`] (a coordinate beyond
+    /// ±[`crate::limits::MAX_COORDINATE_M`], an image side beyond
+    /// [`crate::limits::MAX_IMAGE_SIDE`], ...).
+    #[error("{field} = {} is out of range: {limit}", readable_number(*value))]
+    OutOfRange {
+        /// The offending field.
+        field: String,
+        /// The value found.
+        value: f64,
+        /// The limit it breaks, in words (e.g. `|x| ≤ 1e7 m (ardet_core::limits::MAX_COORDINATE_M)`).
+        limit: String,
+    },
     /// An unknown COCO category id or name.
     #[error("unknown COCO category {what}")]
     UnknownCategory {
@@ -150,6 +162,15 @@ impl Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 /// Rejects NaN and infinity, naming the field.
+/// A number as a person reads it: plain up to 1e15, scientific beyond (`1e29`, not 30 digits).
+pub fn readable_number(v: f64) -> String {
+    if v.is_finite() && v.abs() >= 1e15 {
+        format!("{v:e}")
+    } else {
+        format!("{v}")
+    }
+}
+
 pub(crate) fn check_finite(field: impl FnOnce() -> String, value: f64) -> Result<f64> {
     if value.is_finite() {
         Ok(value)

@@ -36,7 +36,7 @@ impl Gravity {
         for (axis, c) in ["x", "y", "z"].iter().zip(v.iter()) {
             check_finite(|| format!("{field}.{axis}"), *c)?;
         }
-        if v.norm_squared() == 0.0 {
+        if v.amax() == 0.0 {
             return Err(Error::ZeroVector {
                 field: field.into(),
             });
@@ -45,24 +45,39 @@ impl Gravity {
     }
 
     /// The unit gravity direction in the camera frame, `camera_from_world · g_world`.
-    /// Fails on a zero or non-finite vector.
+    /// Fails on a zero or non-finite vector. Any finite magnitude works: the vector is scaled
+    /// by its largest component before it is normalised, so `(1e308, 1e308, 0)` (whose norm
+    /// overflows) is the direction `(1, 1, 0)/√2`, and `(1e-320, 0, 0)` (whose square
+    /// underflows) is `x`.
     pub fn in_camera(&self, world_from_camera: &Isometry3<f64>) -> Result<Vector3<f64>> {
-        self.validate()?;
-        let v = match self {
-            Gravity::InWorld(g) => world_from_camera.rotation.inverse_transform_vector(g),
-            Gravity::InCamera(g) => *g,
-        };
-        v.try_normalize(0.0).ok_or_else(|| Error::ZeroVector {
-            field: "gravity".into(),
+        let v = self.unit()?;
+        Ok(match self {
+            Gravity::InWorld(_) => world_from_camera.rotation.inverse_transform_vector(&v),
+            Gravity::InCamera(_) => v,
         })
     }
 
     /// The unit gravity direction in the world frame, `world_from_camera · g_camera`.
     pub fn in_world(&self, world_from_camera: &Isometry3<f64>) -> Result<Vector3<f64>> {
+        let v = self.unit()?;
+        Ok(match self {
+            Gravity::InWorld(_) => v,
+            Gravity::InCamera(_) => world_from_camera.rotation.transform_vector(&v),
+        })
+    }
+
+    /// The stored vector as a unit vector, overflow- and underflow-safe.
+    fn unit(&self) -> Result<Vector3<f64>> {
         self.validate()?;
         let v = match self {
-            Gravity::InWorld(g) => *g,
-            Gravity::InCamera(g) => world_from_camera.rotation.transform_vector(g),
+            Gravity::InWorld(g) | Gravity::InCamera(g) => *g,
+        };
+        // Vectors of ordinary magnitude are normalised as they are (the same bits as before).
+        let norm = v.norm();
+        let v = if norm.is_finite() && norm > 1e-150 {
+            v
+        } else {
+            v / v.amax()
         };
         v.try_normalize(0.0).ok_or_else(|| Error::ZeroVector {
             field: "gravity".into(),
@@ -93,17 +108,19 @@ impl<'a> ImageView<'a> {
         stride: usize,
     ) -> Result<Self> {
         let row = 3 * width as usize;
-        let needed = if height == 0 {
-            0
-        } else {
-            stride * (height as usize - 1) + row
+        // Checked: a hostile stride or height must not wrap into a small `needed`.
+        let needed = match height {
+            0 => Some(0),
+            h => stride
+                .checked_mul(h as usize - 1)
+                .and_then(|n| n.checked_add(row)),
         };
-        if width == 0 || height == 0 || stride < row || data.len() < needed {
+        if width == 0 || height == 0 || stride < row || needed.is_none_or(|n| data.len() < n) {
             return Err(Error::ImageSize {
                 width,
                 height,
                 stride,
-                needed,
+                needed: needed.unwrap_or(usize::MAX),
                 len: data.len(),
             });
         }
@@ -316,7 +333,10 @@ impl<'a> ArFrame<'a> {
         self.gravity.validate()?;
         for (i, p) in self.points_in_world.iter().enumerate() {
             for (axis, c) in ["x", "y", "z"].iter().zip(p.coords.iter()) {
-                check_finite(|| format!("points_in_world[{i}].{axis}"), *c)?;
+                // Formats the field name only on the error path (no allocation per frame).
+                if c.is_nan() || c.abs() > crate::limits::MAX_COORDINATE_M {
+                    crate::limits::check_coordinate(&format!("points_in_world[{i}].{axis}"), *c)?;
+                }
             }
         }
         if let Some(image) = &self.image
@@ -341,6 +361,54 @@ mod tests {
 
     fn k() -> Intrinsics {
         Intrinsics::new(500.0, 500.0, 320.0, 240.0, 640, 480).unwrap()
+    }
+
+    /// Issue 16: gravity whose norm overflows counted as zero after normalising.
+    #[test]
+    fn gravity_of_any_finite_magnitude_is_its_direction() {
+        let pose = Isometry3::identity();
+        for scale in [1e308, 1.0, 1e-310] {
+            let g = Gravity::InCamera(Vector3::new(scale, scale, 0.0))
+                .in_camera(&pose)
+                .unwrap();
+            let expected = std::f64::consts::FRAC_1_SQRT_2;
+            assert!(
+                (g.x - expected).abs() < 1e-15 && (g.y - expected).abs() < 1e-15,
+                "{g}"
+            );
+        }
+        assert!(Gravity::InWorld(Vector3::zeros()).in_camera(&pose).is_err());
+    }
+
+    /// Issue 16: a frame 1e29 m from the origin is refused, naming the field.
+    #[test]
+    fn coordinates_beyond_the_documented_limit_are_refused() {
+        let far = [Point3::new(0.0, 1e29, 0.0)];
+        let frame =
+            ArFrame::new(k(), Isometry3::identity(), Gravity::arcore_world()).with_points(&far);
+        let err = frame.validate().unwrap_err();
+        assert!(
+            err.to_string()
+                .contains("points_in_world[0].y = 1e29 is out of range"),
+            "{err}"
+        );
+        let pose = Isometry3::translation(1e29, 0.0, 0.0);
+        let err = ArFrame::new(k(), pose, Gravity::arcore_world())
+            .validate()
+            .unwrap_err();
+        assert!(
+            err.to_string().contains("world_from_camera.translation.x"),
+            "{err}"
+        );
+    }
+
+    /// A stride or height that overflows `stride · (height − 1)` must not wrap into a small
+    /// "needed" length.
+    #[test]
+    fn an_image_whose_declared_size_overflows_is_refused() {
+        let data = [0u8; 12];
+        assert!(ImageView::rgb8_with_stride(&data, 1, u32::MAX, usize::MAX / 2).is_err());
+        assert!(ImageView::rgb8_with_stride(&data, 2, 2, 6).is_ok());
     }
 
     #[test]

@@ -57,6 +57,7 @@ pub mod conventions;
 mod detection;
 mod error;
 mod frame;
+pub mod limits;
 mod pipeline;
 mod scale_range;
 mod stage;

@@ -17,14 +17,16 @@ pub struct ScaleRange {
 }
 
 impl ScaleRange {
-    /// A validated range: finite, non-negative, `min ≤ max`.
+    /// A validated range: finite, non-negative, `min ≤ max ≤`
+    /// [`crate::limits::MAX_OBJECT_SIZE_M`].
     pub fn new(width_m: [f64; 2], height_m: [f64; 2]) -> Result<Self> {
         let r = ScaleRange { width_m, height_m };
         r.validate("scale range")?;
         Ok(r)
     }
 
-    /// Checks finiteness, non-negativity and `min ≤ max`, naming `field` in the error.
+    /// Checks finiteness, non-negativity and `min ≤ max ≤` [`crate::limits::MAX_OBJECT_SIZE_M`],
+    /// naming `field` in the error.
     pub fn validate(&self, field: &str) -> Result<()> {
         for (axis, [lo, hi]) in [("width", self.width_m), ("height", self.height_m)] {
             check_finite(|| format!("{field}.{axis}[0]"), lo)?;
@@ -34,6 +36,9 @@ impl ScaleRange {
                     field: format!("{field}.{axis}[0]"),
                     value: lo,
                 });
+            }
+            if hi > crate::limits::MAX_OBJECT_SIZE_M {
+                crate::limits::check_object_size(&format!("{field}.{axis}[1]"), hi)?;
             }
             if hi < lo {
                 return Err(Error::InvalidBox {

@@ -28,7 +28,13 @@ pub struct TensorView<'a> {
 impl<'a> TensorView<'a> {
     /// A view; fails if `data` does not hold exactly `shape`'s element count.
     pub fn new(name: &'a str, shape: &'a [usize], data: &'a [f32]) -> Result<Self> {
-        let count = shape.iter().product::<usize>();
+        // Checked: a product that wraps (84 · 2⁶² = 0 in usize) must not match empty data.
+        let count =
+            ardet_core::limits::tensor_elements(name, shape).map_err(|e| Error::OutputShape {
+                output: name.into(),
+                expected: e.to_string(),
+                shape: shape.to_vec(),
+            })?;
         if count != data.len() {
             return Err(Error::OutputShape {
                 output: name.into(),
@@ -537,6 +543,18 @@ pub fn decode_tf_ssd(
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// Issue 16: `84 · 2⁶²` wraps to 0 in usize, so the view accepted empty data and the
+    /// Ultralytics decoder then indexed past it (a panic). The count is checked now.
+    #[test]
+    fn a_tensor_view_of_shape_1_84_2pow62_without_data_is_refused() {
+        let shape = [1, 84, 1usize << 62];
+        let err = TensorView::new("output0", &shape, &[]).unwrap_err();
+        assert!(matches!(err, Error::OutputShape { .. }), "{err}");
+        assert!(err.to_string().contains("MAX_TENSOR_ELEMENTS"), "{err}");
+        // And a product that overflows outright.
+        assert!(TensorView::new("t", &[usize::MAX, 2], &[]).is_err());
+    }
 
     fn chair() -> Category {
         Category::from_name("chair").unwrap()

@@ -92,12 +92,15 @@ impl OnnxDetectorBuilder {
         self
     }
 
-    /// Threads ONNX Runtime uses inside one operator (≥ 1).
+    /// Threads ONNX Runtime uses inside one operator (1 ..= [`ardet_core::limits::MAX_THREADS`]).
     pub fn with_intra_threads(mut self, threads: usize) -> Result<Self> {
-        if threads == 0 {
+        if ardet_core::limits::check_threads("intra_threads", threads).is_err() {
             return Err(Error::InvalidConfig {
                 field: "intra_threads".into(),
-                reason: "must be at least 1".into(),
+                reason: format!(
+                    "{threads}: must lie in 1..={} (ardet_core::limits::MAX_THREADS)",
+                    ardet_core::limits::MAX_THREADS
+                ),
             });
         }
         self.intra_threads = threads;
@@ -256,6 +259,17 @@ fn declared_input(session: &Session) -> Result<DeclaredInput> {
         (w, h) if w <= 0 && h <= 0 => None,
         _ => return Err(bad_shape()),
     };
+    // Checked before the probe allocates the tensor (issue 16: [1, 3, 100000, 100000] asked
+    // for 120 GB first).
+    if let Some((w, h)) = size {
+        ardet_core::limits::check_image_size("input", u64::from(w), u64::from(h))
+            .and_then(|()| {
+                ardet_core::limits::tensor_elements("input", &[3, w as usize, h as usize])
+            })
+            .map_err(|e| Error::UnsupportedInput {
+                reason: format!("{}: {e}", input.name()),
+            })?;
+    }
     Ok(DeclaredInput {
         layout,
         element,

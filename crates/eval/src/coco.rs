@@ -229,10 +229,12 @@ mod fast {
 }
 
 fn read_text(path: &Path) -> Result<String> {
-    std::fs::read_to_string(path).map_err(|source| Error::Io {
-        path: path.to_owned(),
-        source,
-    })
+    ardet_core::limits::read_text_file(path, ardet_core::limits::MAX_COCO_FILE_BYTES).map_err(
+        |source| Error::Io {
+            path: path.to_owned(),
+            source,
+        },
+    )
 }
 
 fn write_text(path: &Path, text: &str) -> Result<()> {

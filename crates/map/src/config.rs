@@ -23,9 +23,14 @@ pub struct MapConfig {
     pub scales: ScaleTable,
     /// Edge of a cell of the spatial hash grid, metres. DESIGN is silent; the default 2 m is of
     /// the order of `2·maxScale` for indoor furniture, so a query of `S_in` visits 8 to 27 cells.
-    /// Only speed depends on it, never results. Must be finite and `> 0`.
+    /// Only speed depends on it, never results. Must lie in [`MIN_CELL_SIZE_M`] ..=
+    /// [`ardet_core::limits::MAX_OBJECT_SIZE_M`] (so that every cell key of a coordinate within
+    /// ±[`ardet_core::limits::MAX_COORDINATE_M`] fits in 34 bits).
     pub cell_size_m: f64,
 }
+
+/// The smallest grid cell, metres: 1 mm.
+pub const MIN_CELL_SIZE_M: f64 = 1e-3;
 
 impl Default for MapConfig {
     fn default() -> Self {
@@ -64,10 +69,10 @@ impl MapConfig {
                 self.no_geometry_p_map,
             ));
         }
-        if !(self.cell_size_m.is_finite() && self.cell_size_m > 0.0) {
+        if !(MIN_CELL_SIZE_M..=ardet_core::limits::MAX_OBJECT_SIZE_M).contains(&self.cell_size_m) {
             return Err(invalid(
                 "cell_size_m",
-                "must be finite and > 0",
+                "must lie in [1e-3, 1e4] m (MIN_CELL_SIZE_M, ardet_core::limits::MAX_OBJECT_SIZE_M)",
                 self.cell_size_m,
             ));
         }
@@ -78,10 +83,10 @@ impl MapConfig {
                 ("height_m[0]", range.height_m[0]),
                 ("height_m[1]", range.height_m[1]),
             ] {
-                if !(v.is_finite() && v >= 0.0) {
+                if !(0.0..=ardet_core::limits::MAX_OBJECT_SIZE_M).contains(&v) {
                     return Err(invalid(
                         &format!("scales[{}].{axis}", category.name()),
-                        "must be finite and >= 0",
+                        "must lie in [0, 1e4] m (ardet_core::limits::MAX_OBJECT_SIZE_M)",
                         v,
                     ));
                 }

@@ -28,6 +28,18 @@ pub enum MapError {
         /// The value found.
         value: f64,
     },
+    /// A coordinate beyond ±[`ardet_core::limits::MAX_COORDINATE_M`].
+    #[error(
+        "{field} = {} is out of range: |x| ≤ {max:e} m (ardet_core::limits::MAX_COORDINATE_M)",
+        ardet_core::limits::readable_number(*value),
+        max = ardet_core::limits::MAX_COORDINATE_M
+    )]
+    CoordinateOutOfRange {
+        /// The offending field.
+        field: String,
+        /// The value found.
+        value: f64,
+    },
     /// A probability outside `[0, 1]`.
     #[error("{field} must lie in [0, 1] (got {value})")]
     NotAProbability {

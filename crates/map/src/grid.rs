@@ -120,8 +120,12 @@ impl Grid {
         let r = radius_m + margin;
         let lo = self.key(&(center - nalgebra::Vector3::repeat(r)));
         let hi = self.key(&(center + nalgebra::Vector3::repeat(r)));
+        // Each span ≤ 2⁶⁴, so the product of three can overflow u128 (and used to wrap to 0,
+        // walking 2¹²⁸ cells): saturate instead, which sends such a box to the bounded scan.
         let span = |a: i64, b: i64| (b as i128 - a as i128 + 1).max(0) as u128;
-        let n_cells = span(lo.x, hi.x) * span(lo.y, hi.y) * span(lo.z, hi.z);
+        let n_cells = span(lo.x, hi.x)
+            .saturating_mul(span(lo.y, hi.y))
+            .saturating_mul(span(lo.z, hi.z));
         if n_cells > u128::from(max_cells) {
             return false;
         }
@@ -160,6 +164,18 @@ mod tests {
         seen.sort_unstable();
         assert!(seen.starts_with(&[0, 1, 2]), "{seen:?}");
         assert!(seen.contains(&4));
+    }
+
+    /// Issue 16: a query 1e29 m from the origin spans 2⁶⁴ cells along y and z; their product
+    /// wrapped to 0 and the loop walked them all (a hang). It must refuse and let the caller
+    /// scan.
+    #[test]
+    fn a_query_far_from_the_origin_does_not_walk_two_to_the_128_cells() {
+        let mut g = Grid::new(2.0);
+        g.insert(0, Point3::new(1e29, 0.0, 2.0));
+        assert!(!g.for_each_candidate(&Point3::new(1e29, 0.0, 2.0), 0.5, 1000, |_| {}));
+        // A box whose key range saturates on one axis only is counted correctly too.
+        assert!(!g.for_each_candidate(&Point3::origin(), 1e300, u64::MAX, |_| {}));
     }
 
     #[test]

@@ -244,14 +244,21 @@ impl OnlineSemanticMap {
         ctx: &MapContext,
         observations: &[MapObservation],
     ) -> Result<(), MapError> {
+        // Finite and within ±MAX_COORDINATE_M: beyond, grid keys saturate and distances lose
+        // every digit that matters (field names are formatted on the error path only).
         let finite = |field: &dyn Fn() -> String, v: f64| {
-            if v.is_finite() {
-                Ok(())
-            } else {
+            if !v.is_finite() {
                 Err(MapError::NonFinite {
                     field: field(),
                     value: v,
                 })
+            } else if v.abs() > ardet_core::limits::MAX_COORDINATE_M {
+                Err(MapError::CoordinateOutOfRange {
+                    field: field(),
+                    value: v,
+                })
+            } else {
+                Ok(())
             }
         };
         for (axis, v) in ["x", "y", "z"].iter().zip(ctx.camera_center.iter()) {
@@ -279,8 +286,12 @@ impl OnlineSemanticMap {
                         field: format!("observations[{i}].geometry.loc"),
                     });
                 }
-                // Finite components can still overflow the norm (|x| > 1e154).
-                finite(&|| format!("observations[{i}] distance from the camera"), d)?;
+                if !d.is_finite() {
+                    return Err(MapError::NonFinite {
+                        field: format!("observations[{i}] distance from the camera"),
+                        value: d,
+                    });
+                }
             }
         }
         Ok(())

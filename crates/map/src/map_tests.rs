@@ -371,7 +371,16 @@ fn invalid_frames_are_rejected_and_leave_the_map_unchanged() {
             "observations[1].geometry.loc.y",
         ),
         (vec![obs(chair(), 0.5, [0.0, 0.0, 0.0])], "camera centre"),
-        (vec![obs(chair(), 0.5, [1e200, 0.0, 0.0])], "distance"),
+        // Beyond ±MAX_COORDINATE_M (issue 16: 1e29 m made the grid walk 2¹²⁸ cells; 1e200
+        // overflowed the distance).
+        (
+            vec![obs(chair(), 0.5, [1e200, 0.0, 0.0])],
+            "observations[0].geometry.loc.x = 1e200 is out of range",
+        ),
+        (
+            vec![obs(chair(), 0.5, [0.0, 1e29, 0.0])],
+            "observations[0].geometry.loc.y",
+        ),
     ];
     for (observations, needle) in cases {
         let err = m.observe_frame(&ctx, &observations, &mut p).unwrap_err();

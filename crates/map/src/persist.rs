@@ -231,14 +231,41 @@ impl OnlineSemanticMap {
         decode_payload(payload)
     }
 
-    /// [`OnlineSemanticMap::save`] to a file (created or truncated); errors name the file.
+    /// [`OnlineSemanticMap::save`] to a file, atomically: the map is written to a temporary
+    /// file beside `path` (`.<name>.tmp-<pid>-<n>`), flushed to disk (`fsync`), renamed over `path`
+    /// and the folder is synced. A crash, a `kill -9` or a full disk at any moment leaves
+    /// either the previous file or the new one, whole; never a torn or empty file. Errors name
+    /// the file; on error the temporary file is removed.
     pub fn save_to_path(&self, path: impl AsRef<Path>) -> Result<(), MapError> {
         let path = path.as_ref();
-        let write = || -> Result<(), MapError> {
-            let file = File::create(path)?;
-            self.save(BufWriter::new(file))
+        let name = path
+            .file_name()
+            .map(|n| n.to_string_lossy().into_owned())
+            .unwrap_or_default();
+        let folder = match path.parent() {
+            Some(p) if !p.as_os_str().is_empty() => p,
+            _ => Path::new("."),
         };
-        write().map_err(|e| e.with_path(path))
+        // pid and a per-process counter: two saves in flight never share a temporary file.
+        static SAVES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
+        let n = SAVES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
+        let tmp = folder.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
+        let write = || -> Result<(), MapError> {
+            let file = File::create(&tmp)?;
+            let mut w = BufWriter::new(file);
+            self.save(&mut w)?;
+            let file = w.into_inner().map_err(|e| MapError::from(e.into_error()))?;
+            file.sync_all()?;
+            drop(file);
+            std::fs::rename(&tmp, path)?;
+            // The rename itself survives a power cut once the folder is synced.
+            File::open(folder)?.sync_all()?;
+            Ok(())
+        };
+        write().map_err(|e| {
+            let _ = std::fs::remove_file(&tmp);
+            e.with_path(path)
+        })
     }
 
     /// [`OnlineSemanticMap::load`] from a file; errors name the file.
@@ -320,6 +347,22 @@ impl<'a> Cursor<'a> {
         }
     }
 
+    /// A finite coordinate within ±[`ardet_core::limits::MAX_COORDINATE_M`].
+    fn coordinate(&mut self, what: &str) -> Result<f64, MapError> {
+        let at = self.pos;
+        let v = self.finite(what)?;
+        if v.abs() > ardet_core::limits::MAX_COORDINATE_M {
+            return Err(MapError::Corrupt {
+                offset: HEADER_LEN + at,
+                reason: format!(
+                    "{what} {v} beyond ±{:e} m (ardet_core::limits::MAX_COORDINATE_M)",
+                    ardet_core::limits::MAX_COORDINATE_M
+                ),
+            });
+        }
+        Ok(v)
+    }
+
     /// A count of items of at least `item_bytes` each, bounded by the bytes left.
     fn count(&mut self, what: &str, item_bytes: usize, wide: bool) -> Result<usize, MapError> {
         let n = if wide {
@@ -380,9 +423,9 @@ fn decode_payload(payload: &[u8]) -> Result<OnlineSemanticMap, MapError> {
     let mut superpoints = Vec::with_capacity(n_sp);
     for _ in 0..n_sp {
         let loc = Point3::new(
-            c.finite("superpoint loc")?,
-            c.finite("superpoint loc")?,
-            c.finite("superpoint loc")?,
+            c.coordinate("superpoint loc")?,
+            c.coordinate("superpoint loc")?,
+            c.coordinate("superpoint loc")?,
         );
         let n = c.count("score count", 9, false)?;
         if n == 0 {

@@ -31,9 +31,18 @@ pub const DEFAULT_MIN_TILT_DEG: f64 = 10.0;
 /// assert_eq!(roll_from_gravity(&Vector3::new(0.01, 0.0, 1.0), 10.0), None);
 /// ```
 pub fn roll_from_gravity(gravity_in_camera: &Vector3<f64>, min_tilt_deg: f64) -> Option<f64> {
-    let (gx, gy) = (gravity_in_camera.x, gravity_in_camera.y);
+    // Scale-free: divide by the largest component first, so that a vector whose norm
+    // overflows (1e308, 1e308, 0) or underflows still has its direction's roll.
+    // Vectors of ordinary magnitude are used as they are (the same bits as before).
+    let raw = gravity_in_camera.norm();
+    let g = if raw.is_finite() && raw > 1e-150 {
+        *gravity_in_camera
+    } else {
+        gravity_in_camera / gravity_in_camera.amax()
+    };
+    let (gx, gy) = (g.x, g.y);
     let in_image_plane = gx.hypot(gy);
-    let norm = gravity_in_camera.norm();
+    let norm = g.norm();
     let threshold = min_tilt_deg.to_radians().sin() * norm;
     // Written so that every NaN comparison lands on `None`.
     let defined = norm.is_finite() && in_image_plane > 0.0 && in_image_plane >= threshold;
@@ -160,7 +169,27 @@ impl Orientation for GravityOrientation {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use std::f64::consts::{FRAC_PI_2, PI};
+    use std::f64::consts::{FRAC_PI_2, FRAC_PI_4, PI};
+
+    /// Issue 16: `(1e308, 1e308, 0)` has an infinite norm and read as "undefined, keep the
+    /// previous roll" (0°: upright), a silent wrong answer. Its direction is (1, 1, 0)/√2.
+    #[test]
+    fn gravity_whose_norm_overflows_or_underflows_has_its_direction_s_roll() {
+        for scale in [1e308, 1e200, 1.0, 1e-200, 5e-324] {
+            let g = Vector3::new(scale, scale, 0.0);
+            assert_eq!(
+                roll_from_gravity(&g, 10.0),
+                Some(FRAC_PI_4),
+                "scale {scale}"
+            );
+        }
+        // Still undefined when it is undefined: along the optical axis, or zero.
+        assert_eq!(
+            roll_from_gravity(&Vector3::new(0.0, 1e-300, 1e308), 10.0),
+            None
+        );
+        assert_eq!(roll_from_gravity(&Vector3::zeros(), 10.0), None);
+    }
 
     #[test]
     fn theta_for_the_four_axis_directions() {

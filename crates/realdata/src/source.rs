@@ -438,7 +438,8 @@ impl F32Array {
 
 /// Reads a JSON file into `T`, naming the file and the field path on failure.
 pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
-    let text = std::fs::read_to_string(path).map_err(io_err(path))?;
+    let text = ardet_core::limits::read_text_file(path, ardet_core::limits::MAX_TEXT_FILE_BYTES)
+        .map_err(io_err(path))?;
     let de = &mut serde_json::Deserializer::from_str(&text);
     serde_path_to_error::deserialize(de).map_err(|e| {
         let mut field = e.path().to_string();

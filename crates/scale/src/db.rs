@@ -65,6 +65,17 @@ impl ScaleDb {
     /// Parses and validates a database; `origin` (usually the file name) is named in every
     /// error and kept as [`ScaleDb::origin`].
     pub fn from_toml_str(text: &str, origin: &str) -> Result<ScaleDb, ScaleError> {
+        if text.len() as u64 > ardet_core::limits::MAX_CONFIG_FILE_BYTES {
+            return Err(ScaleError::Toml {
+                origin: origin.to_owned(),
+                message: format!(
+                    "{} bytes: a scale database is at most {} bytes \
+                     (ardet_core::limits::MAX_CONFIG_FILE_BYTES)",
+                    text.len(),
+                    ardet_core::limits::MAX_CONFIG_FILE_BYTES
+                ),
+            });
+        }
         let raw: RawDb = toml::from_str(text).map_err(|e| ScaleError::Toml {
             origin: origin.to_owned(),
             message: e.to_string().trim_end().to_owned(),
@@ -98,10 +109,14 @@ impl ScaleDb {
 
     /// Reads and validates a database file; errors name the file.
     pub fn from_toml_file(path: &Path) -> Result<ScaleDb, ScaleError> {
-        let text = std::fs::read_to_string(path).map_err(|source| ScaleError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        // Size checked before reading: the shipped database is 20 KB, and the TOML parser's
+        // tables take ~200x their text in memory.
+        let text =
+            ardet_core::limits::read_text_file(path, ardet_core::limits::MAX_CONFIG_FILE_BYTES)
+                .map_err(|source| ScaleError::Io {
+                    path: path.to_owned(),
+                    source,
+                })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 
@@ -284,7 +299,7 @@ impl Axis {
 }
 
 /// Reads and validates `width`/`height = [min, max]`: two finite, non-negative numbers with
-/// `min ≤ max`.
+/// `min ≤ max ≤` [`ardet_core::limits::MAX_OBJECT_SIZE_M`].
 fn parse_bounds(
     origin: &str,
     entry: &EntryRef,
@@ -328,6 +343,14 @@ fn parse_bounds(
         }
         if v < 0.0 {
             return Err(ScaleError::Negative {
+                origin: origin.to_owned(),
+                entry: entry.clone(),
+                field: axis.bound(i),
+                value: v,
+            });
+        }
+        if v > ardet_core::limits::MAX_OBJECT_SIZE_M {
+            return Err(ScaleError::TooLarge {
                 origin: origin.to_owned(),
                 entry: entry.clone(),
                 field: axis.bound(i),

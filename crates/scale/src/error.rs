@@ -149,6 +149,23 @@ pub enum ScaleError {
         /// The value found.
         value: f64,
     },
+    /// A bound beyond [`ardet_core::limits::MAX_OBJECT_SIZE_M`] (the map uses the bounds as
+    /// neighbourhood radii, so an absurd bound makes every query scan the whole map).
+    #[error(
+        "scale database {origin}, {entry}: {field} must be <= {max:e} m (got {}; ardet_core::limits::MAX_OBJECT_SIZE_M)",
+        ardet_core::limits::readable_number(*value),
+        max = ardet_core::limits::MAX_OBJECT_SIZE_M
+    )]
+    TooLarge {
+        /// The file.
+        origin: String,
+        /// The entry.
+        entry: EntryRef,
+        /// The bound, e.g. `width[1]`.
+        field: &'static str,
+        /// The value found.
+        value: f64,
+    },
     /// A range whose minimum exceeds its maximum.
     #[error("scale database {origin}, {entry}: {field} has min {min} > max {max}")]
     MinAboveMax {

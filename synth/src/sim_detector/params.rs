@@ -438,10 +438,12 @@ impl SimDetectorParams {
 
     /// Loads and validates a TOML file.
     pub fn load(path: &Path) -> Result<Self, SimDetectorError> {
-        let text = std::fs::read_to_string(path).map_err(|source| SimDetectorError::Io {
-            path: path.to_owned(),
-            source,
-        })?;
+        let text =
+            ardet_core::limits::read_text_file(path, ardet_core::limits::MAX_CONFIG_FILE_BYTES)
+                .map_err(|source| SimDetectorError::Io {
+                    path: path.to_owned(),
+                    source,
+                })?;
         Self::from_toml_str(&text, &path.display().to_string())
     }
 

@@ -21,6 +21,8 @@ use ardet_core::BBox;
 use ardet_eval::CocoInstances;
 use ardet_eval::report::Frame;
 
+use crate::output::StagedDir;
+
 /// The seed of the default data set (the reporting seed; the simulated detector is calibrated
 /// on other seeds).
 pub const DEFAULT_SEED: u64 = 0;
@@ -30,9 +32,15 @@ pub const DEFAULT_SEED: u64 = 0;
 pub struct Args {
     #[command(flatten)]
     pub data: DataArgs,
-    /// Output folder: results.json, the plots, and every row's COCO results.
+    /// Output folder: results.json, the plots, and every row's COCO results. Written beside it
+    /// first and moved into place only when everything succeeded, so a failure or a kill
+    /// leaves the previous output whole, never a mix of old and new rows.
     #[arg(long, default_value = "out/ablation")]
     pub out: PathBuf,
+    /// Replace `--out` even when it holds files ardet did not write (without it such a folder
+    /// is refused; an earlier ardet output is always replaced, whole, on success).
+    #[arg(long)]
+    pub force: bool,
     /// Also print every detection of the ALL row(s) — label, p_l, p_scale, p_map, the
     /// measured metric size and the ground truth it matches (IoU ≥ 0.5, same label: TP; else
     /// the best-overlapping object) — and write them to detections_all.tsv: what the scale
@@ -51,7 +59,7 @@ pub struct Args {
 #[derive(Debug, Clone, clap::Args)]
 pub struct DataArgs {
     /// Number of synthetic rooms (one session each), generated in memory.
-    #[arg(long, default_value_t = 12)]
+    #[arg(long, default_value_t = 12, value_parser = super::parse_sessions)]
     pub sessions: usize,
     /// Seed of the synthetic data set.
     #[arg(long, default_value_t = DEFAULT_SEED)]
@@ -151,6 +159,19 @@ fn parse_detector(s: &str) -> Result<DetectorArg, String> {
 }
 
 impl DataArgs {
+    /// Every input path of these options: `--out` may be none of them, nor a folder above one.
+    pub fn input_paths(&self) -> Vec<&Path> {
+        let mut paths: Vec<&Path> = [&self.from, &self.assets, &self.scale_db, &self.sim_params]
+            .into_iter()
+            .flatten()
+            .map(PathBuf::as_path)
+            .collect();
+        if let DetectorArg::Onnx(model) = &self.detector {
+            paths.push(model);
+        }
+        paths
+    }
+
     /// The detector and scale database these options name.
     pub fn setup(&self) -> Result<AblationSetup> {
         let scale_db = match &self.scale_db {
@@ -272,6 +293,10 @@ pub fn load_sessions(dir: &Path, images: bool) -> Result<Vec<Session>> {
 pub fn run(args: &Args) -> Result<()> {
     let started = Instant::now();
     let setup = args.data.setup()?;
+    // Refused before any work when --out may not be replaced.
+    let staged = StagedDir::new(&args.out, args.force, &args.data.input_paths())?;
+    let out = staged.path();
+    let mut wrote = Vec::new();
     let config = args.data.synth_config();
     eprintln!(
         "ardet ablation: {} ({} rows)",
@@ -288,7 +313,7 @@ pub fn run(args: &Args) -> Result<()> {
     let n_frames: usize = sessions.iter().map(|s| s.frames.len()).sum();
     let generated = started.elapsed();
     let rows = run_rows(&setup, &sessions, true)?;
-    let results_dir = args.out.join("results");
+    let results_dir = out.join("results");
     let report_rows = score_rows(&sessions, &rows, Some(&results_dir))?;
     if args.list_detections {
         let names = session_names(&args.data, sessions.len())?;
@@ -299,12 +324,10 @@ pub fn run(args: &Args) -> Result<()> {
             println!("{text}");
             tsv.push_str(&rows_tsv);
         }
-        std::fs::create_dir_all(&args.out)
-            .with_context(|| format!("creating {}", args.out.display()))?;
-        let path = args.out.join("detections_all.tsv");
+        let path = out.join("detections_all.tsv");
         std::fs::write(&path, format!("{}{tsv}", DetectionListing::TSV_HEADER))
             .with_context(|| format!("writing {}", path.display()))?;
-        eprintln!("wrote {}", path.display());
+        wrote.push(staged.final_name(&path));
     }
     // The histograms show ALL, where both factors are live.
     let histogram_row = setup
@@ -313,16 +336,28 @@ pub fn run(args: &Args) -> Result<()> {
         .find(|r| r.modules == Modules::ALL)
         .map_or_else(|| "ALL".to_owned(), |r| r.name);
     let report = Report::new(report_rows)?.with_histogram_row(histogram_row);
-    let files = report.write(&args.out)?;
+    let files = report.write(out)?;
     println!("{}", report.tables());
     if args.tide {
         let (text, json) = tide_breakdown(&sessions, &rows)?;
         println!("{text}");
-        std::fs::create_dir_all(&args.out)
-            .with_context(|| format!("creating {}", args.out.display()))?;
-        let path = args.out.join("tide.json");
+        let path = out.join("tide.json");
         std::fs::write(&path, serde_json::to_string_pretty(&json)? + "\n")
             .with_context(|| format!("writing {}", path.display()))?;
+        wrote.push(staged.final_name(&path));
+    }
+    let name = |p: &Path| staged.final_name(p).display().to_string();
+    let summary = format!(
+        "wrote {}, {}, {}, {}, {} and COCO results per row in {}",
+        name(&files.results_json),
+        name(&files.ap_plot),
+        name(&files.pr_plot),
+        name(&files.p_scale_hist),
+        name(&files.p_map_hist),
+        name(&results_dir)
+    );
+    staged.commit("ablation")?;
+    for path in wrote {
         eprintln!("wrote {}", path.display());
     }
     eprintln!(
@@ -331,15 +366,7 @@ pub fn run(args: &Args) -> Result<()> {
         generated.as_secs_f64(),
         started.elapsed().as_secs_f64()
     );
-    eprintln!(
-        "wrote {}, {}, {}, {}, {} and COCO results per row in {}",
-        files.results_json.display(),
-        files.ap_plot.display(),
-        files.pr_plot.display(),
-        files.p_scale_hist.display(),
-        files.p_map_hist.display(),
-        results_dir.display()
-    );
+    eprintln!("{summary}");
     Ok(())
 }
 

@@ -3,6 +3,8 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
+use crate::output::StagedDir;
+
 use anyhow::{Context, Result};
 use ardet_core::{ArFrame, BBox, Category, Gravity, ImageView, Intrinsics, Orientation, Pipeline};
 use ardet_detect::{OnnxDetector, OutputLayout};
@@ -24,11 +26,15 @@ pub struct Args {
     /// boxes are mapped back into the original photo.
     #[arg(long, value_name = "gx,gy,gz", value_parser = parse_gravity, allow_hyphen_values = true)]
     pub gravity: Option<Vector3<f64>>,
-    /// Write `<stem>_detections.png` overlays (boxes and labels on the original photo) here.
+    /// Write `<stem>_detections.png` overlays (boxes and labels on the original photo) here
+    /// (the folder is replaced whole once every photo succeeded).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,
-    /// ONNX Runtime intra-op threads.
-    #[arg(long, default_value_t = 1, value_name = "N")]
+    /// Replace `--out` even when it holds files ardet did not write.
+    #[arg(long)]
+    pub force: bool,
+    /// ONNX Runtime intra-op threads (1 to 256).
+    #[arg(long, default_value_t = 1, value_name = "N", value_parser = super::parse_threads)]
     pub threads: usize,
     /// Keep detections scoring above this (default: the model family's usual threshold).
     #[arg(long, value_name = "P")]
@@ -190,9 +196,13 @@ pub fn run(args: &Args) -> Result<()> {
         args.top_k,
         args.layout,
     )?;
-    if let Some(dir) = &args.out {
-        std::fs::create_dir_all(dir).with_context(|| format!("creating {}", dir.display()))?;
-    }
+    let mut inputs: Vec<&Path> = args.images.iter().map(PathBuf::as_path).collect();
+    inputs.push(&args.model);
+    let staged = args
+        .out
+        .as_ref()
+        .map(|dir| StagedDir::new(dir, args.force, &inputs))
+        .transpose()?;
     let mut stdout = std::io::stdout().lock();
     if !args.json {
         writeln!(
@@ -232,7 +242,8 @@ pub fn run(args: &Args) -> Result<()> {
                 )?;
             }
         }
-        if let Some(dir) = &args.out {
+        if let Some(staged) = &staged {
+            let dir = staged.path();
             let stem = path
                 .file_stem()
                 .and_then(|s| s.to_str())
@@ -245,6 +256,9 @@ pub fn run(args: &Args) -> Result<()> {
                 .save(&out)
                 .with_context(|| format!("writing {}", out.display()))?;
         }
+    }
+    if let Some(staged) = staged {
+        staged.commit("detect")?;
     }
     Ok(())
 }
@@ -326,6 +340,7 @@ mod tests {
             images: vec![photo],
             gravity: None,
             out: Some(dir.path().join("out")),
+            force: false,
             threads: 1,
             score_threshold: None,
             top_k: 10,

@@ -3,6 +3,8 @@
 
 use std::path::PathBuf;
 
+use crate::output::StagedDir;
+
 use anyhow::Context;
 use ardet_realdata::import::{ImportOptions, ImportedSession, PointsChoice, import};
 use ardet_realdata::source::Dataset;
@@ -26,9 +28,13 @@ pub struct Args {
     pub which: Which,
     /// The realdata folder (its root, holding index.json), e.g. ../shared/realdata.
     pub path: PathBuf,
-    /// Output folder; one session folder per scene is written into it.
+    /// Output folder; one session folder per scene is written into it. Written beside it
+    /// first and moved into place only when every scene succeeded.
     #[arg(long)]
     pub out: PathBuf,
+    /// Replace `--out` even when it holds files ardet did not write.
+    #[arg(long)]
+    pub force: bool,
     /// Points per frame: `all`, or `N` sampled uniformly without replacement (a sparse
     /// VIO-like cloud).
     #[arg(long, default_value = "all", value_parser = parse_points)]
@@ -58,8 +64,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         points: args.points,
         seed: args.seed,
     };
-    let sessions = import(&args.path, which, options, &args.out)
+    let staged = StagedDir::new(&args.out, args.force, &[&args.path])?;
+    let mut sessions = import(&args.path, which, options, staged.path())
         .with_context(|| format!("ardet import {}", args.path.display()))?;
+    for s in &mut sessions {
+        s.dir = staged.final_name(&s.dir);
+    }
+    staged.commit("import")?;
     for s in &sessions {
         println!("{}", line(s));
     }

@@ -99,10 +99,19 @@ pub fn replay(
     let mut p_scale = Vec::new();
     let mut p_map = Vec::new();
     let mut frame = 0usize;
-    for (n, line) in input.lines().enumerate() {
-        let line_no = n + 1;
-        let at = || format!("{origin}: line {line_no}");
-        let line = line.with_context(at)?;
+    let mut input = input;
+    let mut line = String::new();
+    let mut line_no = 0;
+    loop {
+        let at = |line_no: usize| format!("{origin}: line {line_no}");
+        // Lines are bounded (ardet_core::limits::MAX_LINE_BYTES) before they are buffered.
+        if !ardet_core::limits::read_line_limited(&mut input, &mut line)
+            .with_context(|| at(line_no + 1))?
+        {
+            break;
+        }
+        line_no += 1;
+        let at = || at(line_no);
         if line.trim().is_empty() {
             continue;
         }
@@ -168,9 +177,17 @@ fn parse_frame(line: &str, detections: &mut Vec<InputDetection>) -> anyhow::Resu
     let obj = object(&value, "frame")?;
     only_keys(obj, "frame", &["camera_center", "detections"])?;
     let camera = numbers::<3>(required(obj, "camera_center", "")?, "camera_center")?;
+    ardet_core::limits::check_point("camera_center", &camera)?;
     let list = required(obj, "detections", "")?
         .as_array()
         .ok_or_else(|| anyhow!("detections: expected an array"))?;
+    if list.len() > ardet_core::limits::MAX_DETECTIONS_PER_FRAME {
+        bail!(
+            "detections: {} in one frame, at most {} (ardet_core::limits::MAX_DETECTIONS_PER_FRAME)",
+            list.len(),
+            ardet_core::limits::MAX_DETECTIONS_PER_FRAME
+        );
+    }
     detections.clear();
     for (j, d) in list.iter().enumerate() {
         let field = format!("detections[{j}]");
@@ -187,6 +204,9 @@ fn parse_frame(line: &str, detections: &mut Vec<InputDetection>) -> anyhow::Resu
         let loc = nullable(obj, "loc")
             .map(|v| numbers::<3>(v, &format!("{field}.loc")))
             .transpose()?;
+        if let Some(loc) = &loc {
+            ardet_core::limits::check_point(&format!("{field}.loc"), loc)?;
+        }
         let size_m = nullable(obj, "size")
             .map(|v| numbers::<2>(v, &format!("{field}.size")))
             .transpose()?;

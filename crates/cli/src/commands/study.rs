@@ -5,6 +5,8 @@ use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
 use ardet_realdata::study::{self, StudyConfig, StudyGeometry};
+
+use crate::output::StagedDir;
 use ardet_scale::ScaleDb;
 
 /// Options of `ardet study`.
@@ -65,9 +67,12 @@ pub struct SizesArgs {
     /// instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Output folder for study.json and sizes_scatter.png.
+    /// Output folder for study.json and sizes_scatter.png (replaced whole on success).
     #[arg(long, default_value = "out/study")]
     pub out: PathBuf,
+    /// Replace `--out` even when it holds files ardet did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs the chosen study.
@@ -88,6 +93,12 @@ fn sizes(args: &SizesArgs) -> Result<()> {
         Some(path) => ScaleDb::from_toml_file(path)?,
         None => ScaleDb::shipped(),
     };
+    let inputs: Vec<&std::path::Path> = [&args.from, &args.realdata, &args.scale_db]
+        .into_iter()
+        .flatten()
+        .map(PathBuf::as_path)
+        .collect();
+    let staged = StagedDir::new(&args.out, args.force, &inputs)?;
     let sessions = match (&args.from, &args.realdata) {
         (Some(dir), _) => study::load_sessions(dir)
             .with_context(|| format!("reading sessions from {}", dir.display()))?,
@@ -113,22 +124,14 @@ fn sizes(args: &SizesArgs) -> Result<()> {
     };
     let result = study::run(&sessions, &config, &db)?;
     let json = serde_json::to_string_pretty(&result.to_json())? + "\n";
-    // Both files go to a temporary folder first, so a failure leaves no half-written output.
-    let tmp = args
-        .out
-        .with_extension(format!("tmp-{}", std::process::id()));
-    std::fs::create_dir_all(&tmp).with_context(|| format!("creating {}", tmp.display()))?;
-    let written = (|| -> Result<()> {
-        std::fs::write(tmp.join("study.json"), &json)?;
-        result.write_scatter(&tmp.join("sizes_scatter.png"), StudyGeometry::AllPoints)?;
-        std::fs::create_dir_all(&args.out)?;
-        for name in ["study.json", "sizes_scatter.png"] {
-            std::fs::rename(tmp.join(name), args.out.join(name))?;
-        }
-        Ok(())
-    })();
-    let _ = std::fs::remove_dir_all(&tmp);
-    written.with_context(|| format!("writing {}", args.out.display()))?;
+    // Both files go to a staging folder first, so a failure leaves no half-written output.
+    let tmp = staged.path();
+    std::fs::write(tmp.join("study.json"), &json)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    result
+        .write_scatter(&tmp.join("sizes_scatter.png"), StudyGeometry::AllPoints)
+        .with_context(|| format!("writing {}", args.out.display()))?;
+    staged.commit("study sizes")?;
     if args.json {
         print!("{json}");
     } else {

@@ -12,6 +12,7 @@ use serde_json::json;
 
 use super::ablation::DataArgs;
 use crate::ablation::{DetectorChoice, run_rows, score_rows};
+use crate::output::StagedDir;
 
 /// The parameters `ardet sweep` can vary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -103,9 +104,12 @@ pub struct Args {
     pub values: Vec<f64>,
     #[command(flatten)]
     pub data: DataArgs,
-    /// Output folder: sweep.json and sweep_<param>.png.
+    /// Output folder: sweep.json and sweep_<param>.png (replaced whole on success).
     #[arg(long, default_value = "out/sweep")]
     pub out: PathBuf,
+    /// Replace `--out` even when it holds files ardet did not write.
+    #[arg(long)]
+    pub force: bool,
 }
 
 /// Runs the sweep, prints AP per configuration and value, writes the JSON and the plot.
@@ -117,6 +121,7 @@ pub fn run(args: &Args) -> Result<()> {
         );
     }
     let base = args.data.setup()?;
+    let staged = StagedDir::new(&args.out, args.force, &args.data.input_paths())?;
     let mut by_row: Vec<Series> = base
         .row_specs()
         .into_iter()
@@ -145,9 +150,7 @@ pub fn run(args: &Args) -> Result<()> {
                 .push(json!({"value": value, "row": row.name, "summary": row.summary.to_array()}));
         }
     }
-    std::fs::create_dir_all(&args.out)
-        .with_context(|| format!("creating {}", args.out.display()))?;
-    let json_path = args.out.join("sweep.json");
+    let json_path = staged.path().join("sweep.json");
     let doc = json!({
         "param": args.param.name(),
         "values": args.values,
@@ -156,7 +159,9 @@ pub fn run(args: &Args) -> Result<()> {
     });
     std::fs::write(&json_path, doc.to_string() + "\n")
         .with_context(|| format!("writing {}", json_path.display()))?;
-    let plot_path = args.out.join(format!("sweep_{}.png", args.param.name()));
+    let plot_path = staged
+        .path()
+        .join(format!("sweep_{}.png", args.param.name()));
     write_line_plot(
         &plot_path,
         &format!("AP vs {}", args.param.name()),
@@ -164,6 +169,8 @@ pub fn run(args: &Args) -> Result<()> {
         "AP (%)",
         &by_row,
     )?;
+    let (json_path, plot_path) = (staged.final_name(&json_path), staged.final_name(&plot_path));
+    staged.commit("sweep")?;
     print!("{}", table(args.param, &args.values, &by_row));
     eprintln!("wrote {} and {}", json_path.display(), plot_path.display());
     Ok(())

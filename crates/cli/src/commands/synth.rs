@@ -11,6 +11,8 @@ use ardet_synth::session::{Session, write_png_small};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
+use crate::output::StagedDir;
+
 /// Arguments of `ardet synth`.
 #[derive(Debug, clap::Args)]
 #[command(args_conflicts_with_subcommands = true)]
@@ -36,14 +38,19 @@ enum SynthCommand {
 #[derive(Debug, clap::Args)]
 struct GenerateArgs {
     /// Number of rooms (one session each, written to DIR/room_NN).
-    #[arg(long, default_value_t = 12)]
+    #[arg(long, default_value_t = 12, value_parser = super::parse_sessions)]
     rooms: usize,
     /// Data-set seed; room i uses a seed derived from it.
     #[arg(long, default_value_t = 0)]
     seed: u64,
-    /// Output folder.
+    /// Output folder: written beside it first and moved into place only when every room
+    /// succeeded, so a failure or a kill leaves the previous output whole.
     #[arg(long)]
     out: Option<PathBuf>,
+    /// Replace `--out` even when it holds files ardet did not write (without it such a folder
+    /// is refused; an earlier ardet output is always replaced, whole, on success).
+    #[arg(long)]
+    force: bool,
     /// Render RGB images (PNG) too.
     #[arg(long)]
     images: bool,
@@ -68,8 +75,8 @@ struct GenerateArgs {
     /// A real phone trajectory (ARKit/ARCore text file) that drives speed and jitter.
     #[arg(long)]
     motion: Option<PathBuf>,
-    /// Worker threads (default: all cores).
-    #[arg(long)]
+    /// Worker threads, 1 to 256 (default: all cores).
+    #[arg(long, value_parser = super::parse_threads)]
     threads: Option<usize>,
     /// Also write detections.jsonl: the simulated detector's output in both views (replay it
     /// with `ardet ablation --from DIR --detector recorded`).
@@ -97,9 +104,13 @@ struct OverlayArgs {
     /// Which ground truth to draw.
     #[arg(long, value_enum, default_value_t = View::Original)]
     view: View,
-    /// Output folder for the overlay PNGs.
+    /// Output folder for the overlay PNGs (replaced whole on success).
     #[arg(long)]
     out: PathBuf,
+    /// Replace `--out` even when it holds files ardet did not write (without it such a folder
+    /// is refused; an earlier ardet output is always replaced, whole, on success).
+    #[arg(long)]
+    force: bool,
     /// Only these frames (default: all).
     #[arg(long, value_delimiter = ',')]
     frames: Vec<u64>,
@@ -113,9 +124,13 @@ enum View {
 
 #[derive(Debug, clap::Args)]
 struct FurnitureArgs {
-    /// Output folder.
+    /// Output folder (replaced whole on success).
     #[arg(long, default_value = "fixtures/furniture")]
     out: PathBuf,
+    /// Replace `--out` even when it holds files ardet did not write (without it such a folder
+    /// is refused; an earlier ardet output is always replaced, whole, on success).
+    #[arg(long)]
+    force: bool,
 }
 
 /// Runs `ardet synth ...`.
@@ -123,7 +138,11 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     match &args.command {
         Some(SynthCommand::Overlay(o)) => overlay(o),
         Some(SynthCommand::Furniture(f)) => {
-            for p in ardet_synth::furniture::write_fixtures(&f.out)? {
+            let staged = StagedDir::new(&f.out, f.force, &[])?;
+            let written = ardet_synth::furniture::write_fixtures(staged.path())?;
+            let names: Vec<PathBuf> = written.iter().map(|p| staged.final_name(p)).collect();
+            staged.commit("synth furniture")?;
+            for p in names {
                 println!("{}", p.display());
             }
             Ok(())
@@ -162,9 +181,16 @@ fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
 }
 
 fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
-    let Some(out) = &a.out else {
+    let Some(target) = &a.out else {
         bail!("--out DIR is required")
     };
+    let inputs: Vec<&std::path::Path> = [&a.furniture, &a.assets, &a.motion]
+        .into_iter()
+        .flatten()
+        .map(|p| p.as_path())
+        .collect();
+    let staged = StagedDir::new(target, a.force, &inputs)?;
+    let out = staged.path();
     let mut config = SynthConfig::default();
     if let Some(f) = &a.frames {
         config.trajectory.frames = parse_frames(f)?;
@@ -249,11 +275,12 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
         );
         std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
     }
+    staged.commit("synth")?;
     println!(
         "{} rooms, {frames} frames, {instances} GT instances (original view) in {:.1} s -> {}",
         a.rooms,
         start.elapsed().as_secs_f64(),
-        out.display()
+        target.display()
     );
     Ok(())
 }
@@ -271,7 +298,7 @@ fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
             a.view
         )
     })?;
-    std::fs::create_dir_all(&a.out).with_context(|| a.out.display().to_string())?;
+    let staged = StagedDir::new(&a.out, a.force, &[&a.session])?;
     let mut written = 0;
     for frame in &session.frames {
         if !a.frames.is_empty() && !a.frames.contains(&frame.index) {
@@ -321,9 +348,10 @@ fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
             View::Original => format!("{:06}_original.png", frame.index),
             View::Upright => format!("{:06}_upright.png", frame.index),
         };
-        write_png_small(&a.out.join(name), &canvas)?;
+        write_png_small(&staged.path().join(name), &canvas)?;
         written += 1;
     }
+    staged.commit("synth overlay")?;
     println!("{written} overlays -> {}", a.out.display());
     Ok(())
 }
