@@ -863,6 +863,17 @@ impl FurnitureLibrary {
 }
 
 fn load_entry(dir: &Path, manifest_path: &Path, entry: &ManifestEntry) -> Result<FurnitureModel> {
+    // The manifest names files of its own folder only (fuzz regression
+    // `manifest-absolute-path-dev-zero`: `file = "/dev/zero"` read without end).
+    if let Some(why) = crate::session::unsafe_relative_path(&entry.file) {
+        return Err(SynthError::Manifest {
+            path: manifest_path.to_path_buf(),
+            reason: format!(
+                "file {:?}: {why} (a manifest names files inside its own folder)",
+                entry.file
+            ),
+        });
+    }
     let path = dir.join(&entry.file);
     let category = match &entry.category {
         None => None,

@@ -408,12 +408,17 @@ fn fmt4(x: f64) -> String {
     if s == "-0" { "0".into() } else { s }
 }
 
-/// OBJ files are parsed whole: refuse one beyond [`ardet_core::limits::MAX_TEXT_FILE_BYTES`]
-/// from its size, before tobj reads it.
+/// OBJ files are parsed whole: refuse anything but a regular file (a device never ends), and
+/// one beyond [`ardet_core::limits::MAX_TEXT_FILE_BYTES`] from its size, before tobj reads it.
 pub(crate) fn check_obj_size(path: &Path) -> Result<()> {
-    let len = std::fs::metadata(path)
-        .map_err(crate::error::io_err(path))?
-        .len();
+    let meta = std::fs::metadata(path).map_err(crate::error::io_err(path))?;
+    if !meta.is_file() {
+        return Err(SynthError::Obj {
+            path: path.to_path_buf(),
+            reason: "not a regular file".into(),
+        });
+    }
+    let len = meta.len();
     ardet_core::limits::check_file_size("size", len, ardet_core::limits::MAX_TEXT_FILE_BYTES)
         .map_err(|e| SynthError::Obj {
             path: path.to_path_buf(),

@@ -694,6 +694,16 @@ pub fn read_depth_png(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
         )));
     }
     let (w, h) = decoder.dimensions();
+    // Checked from the header, before the decoder allocates (a 20-byte header can declare
+    // 2^31 x 2^31 pixels).
+    ardet_core::limits::check_image_size("depth", u64::from(w), u64::from(h))
+        .map_err(|e| bad(e.to_string()))?;
+    if u64::from(w) * u64::from(h) > ardet_core::limits::MAX_DEPTH_PIXELS {
+        return Err(bad(format!(
+            "{w}x{h}: a depth map has at most {} pixels (ardet_core::limits::MAX_DEPTH_PIXELS)",
+            ardet_core::limits::MAX_DEPTH_PIXELS
+        )));
+    }
     let img = image::DynamicImage::from_decoder(decoder).map_err(|e| bad(e.to_string()))?;
     let image::DynamicImage::ImageLuma16(buf) = img else {
         return Err(bad("a depth map must be a 16-bit greyscale PNG".into()));
@@ -714,13 +724,25 @@ pub fn read_png(path: &Path) -> Result<RgbImage> {
         path: path.to_path_buf(),
         reason: e.to_string(),
     };
-    let img = image::ImageReader::open(path)
+    let reader = image::ImageReader::open(path)
+        .map_err(io_err(path))?
+        .with_guessed_format()
+        .map_err(io_err(path))?;
+    // The header's size is checked before anything is decoded (image-rs's own default limit,
+    // 512 MiB per allocation, applies too).
+    let (w, h) = image::ImageReader::open(path)
         .map_err(io_err(path))?
         .with_guessed_format()
         .map_err(io_err(path))?
-        .decode()
-        .map_err(bad)?
-        .to_rgb8();
+        .into_dimensions()
+        .map_err(bad)?;
+    ardet_core::limits::check_image_size("image", u64::from(w), u64::from(h)).map_err(|e| {
+        SynthError::Image {
+            path: path.to_path_buf(),
+            reason: e.to_string(),
+        }
+    })?;
+    let img = reader.decode().map_err(bad)?.to_rgb8();
     Ok(RgbImage {
         width: img.width(),
         height: img.height(),

@@ -13,6 +13,7 @@
 //! | [`MAX_OBJECT_SIZE_M`] | 1e4 m | above any COCO object (a train, an airplane); scale-DB bounds and the map's neighbourhood radii (Alg. 1) derive from it |
 //! | [`MAX_IMAGE_SIDE`] | 32,768 px | above a 200-MP phone sensor's long side (16,320) |
 //! | [`MAX_IMAGE_PIXELS`] | 2²⁸ px | 268 M pixels: 805 MB as RGB8, 1 GiB as f32 depth |
+//! | [`MAX_DEPTH_PIXELS`] | 2²⁴ px | a depth map (4096x4096; phones give 256x192, Kinect-style sensors 640x480) |
 //! | [`MAX_TENSOR_ELEMENTS`] | 2²⁸ | 1 GiB of f32: a 4096x4096 NCHW input, or any detector output |
 //! | [`MAX_THREADS`] | 256 | worker threads: more only slows down (each spins on a core) |
 //! | [`MAX_LINE_BYTES`] | 16 MiB | one JSON line (a frame of `frames.jsonl` with 10,000 points is ~0.6 MB) |
@@ -41,6 +42,8 @@ pub const MAX_OBJECT_SIZE_M: f64 = 1e4;
 pub const MAX_IMAGE_SIDE: u32 = 32_768;
 /// Largest image area, pixels.
 pub const MAX_IMAGE_PIXELS: u64 = 1 << 28;
+/// Largest depth map, pixels.
+pub const MAX_DEPTH_PIXELS: u64 = 1 << 24;
 /// Largest number of elements in one tensor (input or output of a detector).
 pub const MAX_TENSOR_ELEMENTS: u64 = 1 << 28;
 /// Largest number of worker threads an option may ask for.

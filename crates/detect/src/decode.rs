@@ -189,7 +189,10 @@ fn yolox_cells(strides: &[u32; 3], input_size: (u32, u32)) -> Option<usize> {
         if s == 0 || w % s != 0 || h % s != 0 {
             return None;
         }
-        cells += (w / s) as usize * (h / s) as usize;
+        // Checked: a hostile input size (2³² x 2³²) overflowed the sum (fuzz regression
+        // `yolox-cells-add-overflow`).
+        let level = ((w / s) as usize).checked_mul((h / s) as usize)?;
+        cells = cells.checked_add(level)?;
     }
     Some(cells)
 }
