@@ -669,7 +669,8 @@ pub const MANIFEST_VERSION: u32 = 1;
 /// One mesh file of a manifest.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ManifestEntry {
-    /// File name relative to the manifest's folder.
+    /// File name relative to the manifest's folder, inside it (`..` and absolute paths are
+    /// refused; a symbolic link placed in the folder may point anywhere).
     pub file: String,
     /// COCO category name or id; absent for clutter (placed and rendered, never ground truth).
     #[serde(default, skip_serializing_if = "Option::is_none")]
@@ -1177,8 +1178,12 @@ mod tests {
             meshes: Vec::new(),
         };
         for (file, cat, up) in SHARED {
+            // A manifest names files of its own folder: link the shared meshes in.
+            let link = tmp.path().join(file);
+            std::fs::create_dir_all(link.parent().unwrap()).unwrap();
+            std::os::unix::fs::symlink(dir.join(file), link).unwrap();
             manifest.meshes.push(ManifestEntry {
-                file: dir.join(file).to_string_lossy().into_owned(),
+                file: (*file).to_owned(),
                 category: cat.map(str::to_owned),
                 placement: None,
                 support: None,
