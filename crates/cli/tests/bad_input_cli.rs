@@ -227,19 +227,21 @@ fn ablation_from_a_session_shifted_by_1e29_m_is_refused_not_a_hang() {
 
 #[test]
 fn replay_with_a_scale_db_bound_of_3e19_m_is_refused_not_a_hang() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let db = dir.path().join("db.toml");
-    std::fs::write(
-        &db,
+    replay_with_scale_db(
+        "db.toml",
         "[[category]]\nname = \"chair\"\nwidth = [0.3, 3e19]\nheight = [0.4, 1.2]\n",
-    )
-    .expect("write");
-    let stream = dir.path().join("s.jsonl");
-    std::fs::write(&stream, REPLAY_LINE).expect("write");
-    refused(
-        &["replay", "--scale-db", s(&db), s(&stream)],
         &["db.toml", "width[1] must be <= 1e4 m", "3e19"],
     );
+}
+
+/// `ardet replay --scale-db NAME` (holding `text`) of one good line must fail with `needles`.
+fn replay_with_scale_db(name: &str, text: &str, needles: &[&str]) {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let db = dir.path().join(name);
+    std::fs::write(&db, text).expect("write");
+    let stream = dir.path().join("s.jsonl");
+    std::fs::write(&stream, REPLAY_LINE).expect("write");
+    refused(&["replay", "--scale-db", s(&db), s(&stream)], needles);
 }
 
 #[test]
@@ -503,14 +505,10 @@ fn overlay_of_a_session_whose_image_path_leaves_the_folder_is_refused() {
 
 #[test]
 fn a_2_6_mb_scale_db_is_refused_before_it_is_parsed() {
-    let dir = tempfile::tempdir().expect("tempdir");
-    let db = dir.path().join("big.toml");
     let entry = "[[category]]\nname = \"chair\"\nwidth = [0.3, 1.0]\nheight = [0.4, 1.2]\n";
-    std::fs::write(&db, entry.repeat(40_000)).expect("write");
-    let stream = dir.path().join("s.jsonl");
-    std::fs::write(&stream, REPLAY_LINE).expect("write");
-    refused(
-        &["replay", "--scale-db", s(&db), s(&stream)],
+    replay_with_scale_db(
+        "big.toml",
+        &entry.repeat(40_000),
         &["big.toml", "2680000 bytes", "1048576"],
     );
 }

@@ -59,6 +59,6 @@ mod map;
 pub mod persist;
 mod small;
 
-pub use config::MapConfig;
+pub use config::{MIN_CELL_SIZE_M, MapConfig};
 pub use error::MapError;
 pub use map::{OnlineSemanticMap, SuperpointView};
