@@ -617,19 +617,24 @@ fn an_output_folder_that_holds_an_input_is_refused() {
     assert!(room.join("frames.jsonl").exists(), "the sessions are gone");
 }
 
-/// Kills `ardet ARGS` at `n` moments spread over one uninterrupted run's duration; after
-/// each kill `out` must hold exactly the previous output (never a mix, never nothing).
-fn killed_runs_leave_the_previous_output_whole(run: &[&str], out: &Path, n: usize) {
+/// `old` and `new` write different outputs to `out`. With `old`'s output in place, `new` is
+/// killed at `n` moments spread over one uninterrupted run of it; after each kill `out` must
+/// hold exactly `old`'s output or exactly `new`'s (a kill after the commit) — never a mix,
+/// never nothing. Writing in place fails this (checked by disabling the staging folder).
+fn killed_runs_leave_a_whole_output(old: &[&str], new: &[&str], out: &Path, n: usize) {
+    ok(new);
+    let new_tree = tree(out);
     let started = Instant::now();
-    ok(run);
+    ok(new);
     let full = started.elapsed();
-    let before = tree(out);
-    assert!(!before.is_empty());
+    ok(old);
+    let old_tree = tree(out);
+    assert!(!old_tree.is_empty() && old_tree != new_tree);
     for k in 0..n {
-        // 5 % .. 95 % of the run, including the very end (the commit).
-        let at = full.mul_f64(0.05 + 0.9 * k as f64 / (n - 1).max(1) as f64);
+        // 5 % .. 100 % of the run, the commit at the very end included.
+        let at = full.mul_f64(0.05 + 0.95 * k as f64 / (n - 1).max(1) as f64);
         let mut child = Command::new(env!("CARGO_BIN_EXE_ardet"))
-            .args(run)
+            .args(new)
             .stdout(Stdio::null())
             .stderr(Stdio::null())
             .spawn()
@@ -638,12 +643,18 @@ fn killed_runs_leave_the_previous_output_whole(run: &[&str], out: &Path, n: usiz
         child.kill().ok(); // SIGKILL
         child.wait().ok();
         let after = tree(out);
-        assert!(
-            after == before,
-            "kill {k} at {at:?} of {full:?}: --out changed ({} files, {} before)",
-            after.len(),
-            before.len()
-        );
+        if after == new_tree {
+            ok(old); // the kill came after the commit: put the old output back
+        } else {
+            assert!(
+                after == old_tree,
+                "kill {k} at {at:?} of {full:?}: --out is neither the old nor the new output \
+                 ({} files; old {}, new {})",
+                after.len(),
+                old_tree.len(),
+                new_tree.len()
+            );
+        }
     }
 }
 
@@ -651,40 +662,50 @@ fn killed_runs_leave_the_previous_output_whole(run: &[&str], out: &Path, n: usiz
 fn synth_killed_at_any_moment_leaves_the_previous_output_whole() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("data");
-    // Same arguments every time: the bytes before and after a completed run are equal, so
-    // "whole previous output" and "whole new output" are both the one tree checked.
-    let run = [
-        "synth",
-        "--rooms",
-        "3",
-        "--frames",
-        "6",
-        "--width",
-        "160",
-        "--height",
-        "120",
-        "--images",
-        "--detections",
-        "--out",
-        s(&out),
-    ];
-    killed_runs_leave_the_previous_output_whole(&run, &out, 10);
+    let run = |seed: &'static str| {
+        [
+            "synth",
+            "--rooms",
+            "3",
+            "--frames",
+            "6",
+            "--width",
+            "160",
+            "--height",
+            "120",
+            "--images",
+            "--detections",
+            "--seed",
+            seed,
+            "--out",
+        ]
+    };
+    let (mut old, mut new) = (run("0").to_vec(), run("1").to_vec());
+    old.push(s(&out));
+    new.push(s(&out));
+    killed_runs_leave_a_whole_output(&old, &new, &out, 10);
 }
 
 #[test]
 fn ablation_killed_at_any_moment_leaves_the_previous_output_whole() {
     let dir = tempfile::tempdir().expect("tempdir");
     let out = dir.path().join("ab");
-    let run = [
-        "ablation",
-        "--sessions",
-        "2",
-        "--frames",
-        "6",
-        "--size",
-        "160x120",
-        "--out",
-        s(&out),
-    ];
-    killed_runs_leave_the_previous_output_whole(&run, &out, 10);
+    let run = |seed: &'static str| {
+        [
+            "ablation",
+            "--sessions",
+            "2",
+            "--frames",
+            "6",
+            "--size",
+            "160x120",
+            "--seed",
+            seed,
+            "--out",
+        ]
+    };
+    let (mut old, mut new) = (run("0").to_vec(), run("1").to_vec());
+    old.push(s(&out));
+    new.push(s(&out));
+    killed_runs_leave_a_whole_output(&old, &new, &out, 10);
 }
