@@ -69,7 +69,8 @@ impl RecordedDetections {
         self.by_frame.keys().any(|(v, _)| *v == view)
     }
 
-    /// Writes `detections.jsonl` into `dir` (lines ordered by view, then frame).
+    /// Writes `detections.jsonl` into `dir` (lines ordered by view, then frame), in place:
+    /// like [`crate::session::Session::write`], not atomic on its own.
     pub fn write(&self, dir: &Path) -> Result<()> {
         let path = dir.join(FILE_NAME);
         let mut out = std::io::BufWriter::new(std::fs::File::create(&path).map_err(io_err(&path))?);

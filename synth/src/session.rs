@@ -398,6 +398,12 @@ impl Session {
     /// images of frames that hold one (as PNG), their depth maps (16-bit PNG, millimetres),
     /// and the COCO ground truth when present.
     /// Deterministic: the same session gives the same bytes.
+    ///
+    /// The files are written in place, one after the other: a failure or a kill part-way
+    /// leaves a partial folder, and files already in `dir` that this session does not write
+    /// stay. For an all-or-nothing write, write into a fresh folder beside the target and
+    /// rename it into place, as every `ardet` command does with its `--out`
+    /// (`crates/cli/src/output.rs`).
     pub fn write(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let header =
