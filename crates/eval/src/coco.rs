@@ -325,7 +325,8 @@ impl CocoInstances {
         serde_json::to_string(self).unwrap_or_default()
     }
 
-    /// Writes the document as JSON.
+    /// Writes the document as JSON, in place (truncating the file first: not atomic on its
+    /// own; the `ardet` commands write into a staging folder they swap in on success).
     pub fn save(&self, path: impl AsRef<Path>) -> Result<()> {
         write_text(path.as_ref(), &self.to_json_string())
     }
@@ -364,7 +365,8 @@ pub fn results_to_json_string(dets: &[CocoDetection]) -> String {
     serde_json::to_string(dets).unwrap_or_default()
 }
 
-/// Writes detections as a COCO results file.
+/// Writes detections as a COCO results file, in place (not atomic on its own, like
+/// [`CocoInstances::save`]).
 pub fn save_results(path: impl AsRef<Path>, dets: &[CocoDetection]) -> Result<()> {
     write_text(path.as_ref(), &results_to_json_string(dets))
 }
