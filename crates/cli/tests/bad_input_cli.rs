@@ -259,7 +259,12 @@ fn synth_motion_whose_3x3_block_is_not_a_rotation_is_refused_not_a_hang() {
         text += &format!("{} {m}\n", i * 100_000_000);
     }
     std::fs::write(&motion, text).expect("write");
-    let out = dir.path().join("out");
+    synth_with_motion_is_refused(&motion, &["motion.txt:2", "not a rotation"]);
+}
+
+/// `ardet synth --motion MOTION` must fail with `needles` and write no `--out`.
+fn synth_with_motion_is_refused(motion: &Path, needles: &[&str]) {
+    let out = motion.with_file_name("out");
     refused(
         &[
             "synth",
@@ -268,13 +273,13 @@ fn synth_motion_whose_3x3_block_is_not_a_rotation_is_refused_not_a_hang() {
             "--frames",
             "3",
             "--motion",
-            s(&motion),
+            s(motion),
             "--out",
             s(&out),
         ],
-        &["motion.txt:2", "not a rotation"],
+        needles,
     );
-    assert!(!out.exists());
+    assert!(!out.exists(), "a failed synth wrote --out");
 }
 
 #[test]
@@ -298,21 +303,7 @@ fn synth_motion_with_poses_1e29_2e26_and_1e21_ns_apart_is_refused_not_a_panic() 
             format!("0 1 0 0 0 0 1 0 0 0 0 1 0\n{t:.0} 1 0 0 1 0 1 0 0 0 0 1 0\n"),
         )
         .expect("write");
-        let out = dir.path().join("out");
-        refused(
-            &[
-                "synth",
-                "--rooms",
-                "1",
-                "--frames",
-                "3",
-                "--motion",
-                s(&motion),
-                "--out",
-                s(&out),
-            ],
-            &["time span of the poses", "MAX_DURATION_S"],
-        );
+        synth_with_motion_is_refused(&motion, &["time span of the poses", "MAX_DURATION_S"]);
     }
 }
 
