@@ -1,9 +1,12 @@
 //! Hand-computed tests of the fused warp.
 
+use super::plan::{Geometry, Span, fixed_interval};
+use super::sink::{InterleavedF32, PlanarF32, Rgb8, RowSink};
 use super::*;
 use crate::{Canvas, letterbox, upright_view};
 use ardet_core::Intrinsics;
 use nalgebra::{Isometry3, Matrix3};
+use std::ops::Range;
 
 fn affine(m: [f64; 6]) -> Affine2<f64> {
     Affine2::from_matrix_unchecked(Matrix3::new(
