@@ -3,13 +3,14 @@
 //! The tensor description ([`TensorSpec`]: size, channel order, layout, normalisation, pad) and
 //! the letterbox come from `ardet-orient`, whose fused warp writes the tensor; this module adds
 //! what only a detector needs to know: how each model family resizes ([`Resize`]) and the
-//! tensor's element type.
+//! tensor's element type. Each family's preset (`InputSpec::yolox`, …) lives in its file under
+//! `families/`.
 
 use ardet_orient::{Letterbox, LetterboxRounding, PixelRect, Placement, TensorSpec, letterbox};
 use nalgebra::{Affine2, Matrix3};
 
-use crate::decode::OutputLayout;
 use crate::error::{Error, Result};
+use crate::family::OutputLayout;
 
 /// The tensor's element type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -47,54 +48,10 @@ pub struct InputSpec {
 }
 
 impl InputSpec {
-    /// YOLOX: NCHW float32, BGR, raw 0–255, top-left letterbox with floored content size,
-    /// padded with 114 (`shared/models/README.md`).
-    pub fn yolox(width: u32, height: u32) -> Self {
-        InputSpec {
-            tensor: TensorSpec {
-                width,
-                height,
-                ..TensorSpec::yolox(width)
-            },
-            resize: Resize::Letterbox {
-                placement: Placement::TopLeft,
-                rounding: LetterboxRounding::Floor,
-            },
-            element: ElementType::F32,
-        }
-    }
-
-    /// Ultralytics YOLOv8/YOLO11: NCHW float32, RGB, /255, centred letterbox with rounded
-    /// content size, padded with 114.
-    pub fn ultralytics(width: u32, height: u32) -> Self {
-        InputSpec {
-            tensor: TensorSpec {
-                width,
-                height,
-                ..TensorSpec::ultralytics(width)
-            },
-            resize: Resize::Letterbox {
-                placement: Placement::Centered,
-                rounding: LetterboxRounding::Round,
-            },
-            element: ElementType::F32,
-        }
-    }
-
-    /// TF-OD-API SSD: NHWC uint8, RGB, raw 0–255, stretched (the graph normalises itself).
-    pub fn tf_ssd(width: u32, height: u32) -> Self {
-        InputSpec {
-            tensor: TensorSpec {
-                layout: ardet_orient::Layout::Nhwc,
-                ..TensorSpec::raw(width, height)
-            },
-            resize: Resize::Stretch,
-            element: ElementType::U8,
-        }
-    }
-
-    /// The usual preprocessing of a model family (DESIGN is silent; these follow each family's
-    /// reference export), for the tensor size, layout and element type the model declares.
+    /// The usual preprocessing of a model family ([`crate::DetectorFamily::input_spec`]; DESIGN
+    /// is silent, these follow each family's reference export: [`InputSpec::yolox`],
+    /// [`InputSpec::ultralytics`], [`InputSpec::tf_ssd`]), for the tensor size, layout and
+    /// element type the model declares.
     pub fn for_layout(
         output: &OutputLayout,
         width: u32,
@@ -102,11 +59,7 @@ impl InputSpec {
         layout: ardet_orient::Layout,
         element: ElementType,
     ) -> Self {
-        let mut spec = match output {
-            OutputLayout::Yolox { .. } => Self::yolox(width, height),
-            OutputLayout::Ultralytics => Self::ultralytics(width, height),
-            OutputLayout::TfSsd => Self::tf_ssd(width, height),
-        };
+        let mut spec = output.family().input_spec(width, height);
         spec.tensor.layout = layout;
         spec.element = element;
         spec

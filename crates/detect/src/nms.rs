@@ -1,7 +1,8 @@
 //! Score threshold, greedy non-maximum suppression and top-K.
 
-use crate::decode::{Candidate, OutputLayout};
+use crate::decode::Candidate;
 use crate::error::{Error, Result};
+use crate::family::OutputLayout;
 
 /// Greedy non-maximum suppression settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -27,34 +28,12 @@ pub struct Postprocess {
 pub const PAPER_TOP_K: usize = 10;
 
 impl Postprocess {
-    /// Each layout's usual settings (DESIGN is silent; these are the decodes its reference
-    /// exports document): YOLOX score > 0.1, class-agnostic NMS at IoU 0.45; Ultralytics
-    /// score > 0.25, class-aware NMS at IoU 0.7; TF-OD-API SSD score > 0.3 (the graph already
-    /// ran NMS). All keep the top 10.
+    /// Each layout's usual settings ([`crate::DetectorFamily::postprocess`]; DESIGN is silent,
+    /// these are the decodes its reference exports document). The built-in families: YOLOX
+    /// score > 0.1, class-agnostic NMS at IoU 0.45; Ultralytics score > 0.25, class-aware NMS
+    /// at IoU 0.7; TF-OD-API SSD score > 0.3 (the graph already ran NMS). All keep the top 10.
     pub fn for_layout(layout: &OutputLayout) -> Self {
-        match layout {
-            OutputLayout::Yolox { .. } => Postprocess {
-                score_threshold: 0.1,
-                nms: Some(Nms {
-                    iou_threshold: 0.45,
-                    class_agnostic: true,
-                }),
-                top_k: PAPER_TOP_K,
-            },
-            OutputLayout::Ultralytics => Postprocess {
-                score_threshold: 0.25,
-                nms: Some(Nms {
-                    iou_threshold: 0.7,
-                    class_agnostic: false,
-                }),
-                top_k: PAPER_TOP_K,
-            },
-            OutputLayout::TfSsd => Postprocess {
-                score_threshold: 0.3,
-                nms: None,
-                top_k: PAPER_TOP_K,
-            },
-        }
+        layout.family().postprocess()
     }
 
     /// Rejects a threshold outside `[0, 1]` (or NaN) and an IoU threshold outside `[0, 1]`.

@@ -7,8 +7,9 @@ use ort::session::Session;
 use ort::session::builder::GraphOptimizationLevel;
 use ort::value::{TensorElementType, TensorRef, ValueType};
 
-use crate::decode::{Candidate, DecoderBinding, OutputLayout, TensorView};
+use crate::decode::{Candidate, DecoderBinding, TensorView};
 use crate::error::{Error, Result};
+use crate::family::OutputLayout;
 use crate::input::{ElementType, InputSpec};
 use crate::nms::{Postprocess, suppress};
 use crate::resize::Resizer;
