@@ -103,6 +103,7 @@ fn bench_pipeline(c: &mut Criterion) {
     // 2,000 superpoints elsewhere in the room (a 0.8 m lattice behind the camera), plus the
     // ones the benchmark frame itself creates on its first run.
     let mut p_map = Vec::new();
+    let map = pipeline.map.as_mut().expect("the paper preset runs the map");
     for i in 0..2000 {
         let loc = Point3::new(
             (i % 20) as f64 * 0.8 - 8.0,
@@ -119,10 +120,7 @@ fn bench_pipeline(c: &mut Criterion) {
                 n_points: 20,
             }),
         };
-        pipeline
-            .map
-            .stage
-            .observe_frame(
+        map.observe_frame(
                 &MapContext::new(0, loc + Vector3::new(0.0, 0.0, 2.0)),
                 &[observation],
                 &mut p_map,
@@ -143,7 +141,7 @@ fn bench_pipeline(c: &mut Criterion) {
         output.detections.iter().all(|d| d.geometry.is_some()),
         "every box holds points"
     );
-    assert!(pipeline.map.stage.len() >= 2000);
+    assert!(pipeline.map.as_ref().is_some_and(|m| m.len() >= 2000));
 
     let mut group = c.benchmark_group("pipeline");
     group.throughput(Throughput::Elements(1));

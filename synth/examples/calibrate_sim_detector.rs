@@ -26,7 +26,7 @@ use std::time::Instant;
 
 use ardet_core::{Category, Gravity};
 use ardet_eval::{CocoAnnotation, CocoCategory, CocoDetection, CocoEval, CocoImage, CocoInstances};
-use ardet_synth::GtInstance;
+use ardet_session::GtInstance;
 use ardet_synth::generate::{SynthConfig, generate_dataset};
 use ardet_synth::sim_detector::{SimDetector, SimDetectorParams, SimFrameInput};
 

@@ -6,11 +6,12 @@
 
 use std::time::Instant;
 
+use ardet_session::RgbImage;
+use ardet_session::image::write_png;
 use ardet_synth::generate::FurnitureSource;
 use ardet_synth::raster::{Renderer, Scene};
 use ardet_synth::render::{FrameInfo, PreviousPose, ShadingConfig};
 use ardet_synth::room::{Room, RoomConfig};
-use ardet_synth::session::{RgbImage, write_png};
 use ardet_synth::trajectory::{TrajectoryConfig, generate};
 
 fn main() -> Result<(), Box<dyn std::error::Error>> {

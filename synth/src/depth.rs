@@ -53,7 +53,8 @@ use ardet_core::Intrinsics;
 
 use crate::error::{Result, config_err};
 use crate::rng::SynthRng;
-use crate::session::{DepthMap, depth_to_mm};
+use ardet_session::DepthMap;
+use ardet_session::image::depth_to_mm;
 
 /// Base of the per-frame random streams: frame `i` uses stream `DEPTH_STREAM + i` of the
 /// session seed (far from the small stream numbers of the room, trajectory and VIO models).
@@ -699,14 +700,14 @@ mod tests {
                 assert!(valid > 80 * 60 / 3, "{valid}");
                 assert_eq!(
                     f.depth_path.as_deref(),
-                    Some(&*crate::session::depth_file_name(f.index))
+                    Some(&*ardet_session::depth_file_name(f.index))
                 );
             }
         }
         // Written and read back: the same maps (millimetre quantisation happens in memory).
         let tmp = tempfile::tempdir()?;
         runs[0][0].write(tmp.path())?;
-        let back = crate::session::Session::read(tmp.path(), false)?;
+        let back = ardet_session::Session::read(tmp.path(), false)?;
         for (a, b) in back.frames.iter().zip(&runs[0][0].frames) {
             assert_eq!(a.depth, b.depth);
             assert_eq!(a.depth_path, b.depth_path);

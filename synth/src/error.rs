@@ -88,6 +88,12 @@ pub enum SynthError {
     /// An error from `ardet-core` (invalid intrinsics, box, pose).
     #[error(transparent)]
     Core(#[from] ardet_core::Error),
+    /// The simulated detector's parameters are invalid.
+    #[error(transparent)]
+    SimDetector(#[from] crate::sim_detector::SimDetectorError),
+    /// A session file could not be written or read.
+    #[error(transparent)]
+    Session(#[from] ardet_session::SessionError),
     /// An error from `ardet-orient` (the upright virtual view).
     #[error(transparent)]
     Orient(#[from] ardet_orient::OrientError),

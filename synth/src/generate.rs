@@ -14,12 +14,12 @@ use crate::groundtruth::{GtConfig, GtScratch, instances};
 use crate::raster::{Renderer, Scene};
 use crate::rng::{SynthRng, mix64};
 use crate::room::{Room, RoomConfig};
-use crate::session::{
+use crate::trajectory::{self, TrajectoryConfig};
+use crate::vio::{Drift, RayScene, VioConfig, noisy_gravity, sample_points};
+use ardet_session::{
     FrameGt, FrameTruth, ObjectInfo, RgbImage, Session, SessionFrame, depth_file_name,
     image_file_name,
 };
-use crate::trajectory::{self, TrajectoryConfig};
-use crate::vio::{Drift, RayScene, VioConfig, noisy_gravity, sample_points};
 
 /// Where the furniture comes from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -149,8 +149,18 @@ pub fn room_seed(seed: u64, i: usize) -> u64 {
 /// Generates `n_rooms` sessions in parallel (rayon), room `i` from [`room_seed`]`(seed, i)`;
 /// the result is identical for any thread count.
 pub fn generate_dataset(n_rooms: usize, seed: u64, config: &SynthConfig) -> Result<Vec<Session>> {
+    generate_sessions(0..n_rooms, seed, config)
+}
+
+/// Rooms `range` of the data set of `seed` (room `i` is the same session in any range: its
+/// seed depends on `seed` and `i` only), in parallel; what a shard of a sharded run generates.
+pub fn generate_sessions(
+    range: std::ops::Range<usize>,
+    seed: u64,
+    config: &SynthConfig,
+) -> Result<Vec<Session>> {
     let library = config.furniture.load()?;
-    (0..n_rooms)
+    range
         .into_par_iter()
         .map(|i| generate_session_with(room_seed(seed, i), config, &library))
         .collect()

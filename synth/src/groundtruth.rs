@@ -4,9 +4,9 @@ use nalgebra::Point3;
 
 use ardet_core::BBox;
 
-use crate::gt::GtInstance;
 use crate::raster::{Renderer, Scene};
 use crate::room::Room;
+use ardet_session::GtInstance;
 
 /// Ground-truth parameters.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]

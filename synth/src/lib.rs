@@ -52,29 +52,26 @@
 #![deny(missing_docs)]
 
 pub mod assets;
-pub mod coco;
 pub mod depth;
-pub mod detections;
 pub mod error;
 pub mod furniture;
 pub mod generate;
 pub mod groundtruth;
-pub mod gt;
 pub mod layout;
 pub mod material;
 pub mod mesh;
 pub mod obj_textured;
-pub mod overlay;
 pub mod raster;
 pub mod render;
 pub mod rng;
 pub mod room;
-pub mod session;
 pub mod sim_detector;
 #[cfg(feature = "proptest")]
 pub mod strategies;
 pub mod trajectory;
 pub mod vio;
 
+pub use ardet_session::GtInstance;
 pub use error::{Result, SynthError};
-pub use gt::GtInstance;
+// Code of this crate still says `crate::session::…`.
+use ardet_session as session;

@@ -12,12 +12,7 @@ pub struct SynthRng {
     state: u64,
 }
 
-/// SplitMix64's output function, also used to hash seeds.
-pub fn mix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub use ardet_core::hash::mix64;
 
 impl SynthRng {
     /// A generator from a seed.

@@ -18,19 +18,7 @@ use crate::error::{Result, SynthError, config_err, io_err};
 use crate::rng::SynthRng;
 use crate::room::Room;
 
-/// How the user holds the phone during a segment.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum HoldMode {
-    /// θ ≈ 90°.
-    Portrait = 0,
-    /// θ ≈ 0°.
-    Landscape,
-    /// θ ≈ 180°.
-    LandscapeFlipped,
-    /// θ at least 15° from any multiple of 90°.
-    Tilted,
-}
+pub use ardet_session::HoldMode;
 
 /// The hold modes in the order of [`TrajectoryConfig::hold_weights`].
 pub const HOLD_MODES: [HoldMode; 4] = [
@@ -497,12 +485,14 @@ pub fn generate(seed: u64, room: &Room, config: &TrajectoryConfig) -> Result<Vec
     Ok(out)
 }
 
-/// The device roll θ = atan2(gx, gy) of a pose in a +Y-up world (gravity `(0, −1, 0)`).
+/// The device roll θ = atan2(gx, gy) of a pose in a +Y-up world (gravity `(0, −1, 0)`):
+/// [`ardet_orient::roll_from_gravity`] without a tilt threshold, 0 where it is undefined
+/// (looking straight up or down).
 pub fn true_roll(world_from_camera: &Isometry3<f64>) -> f64 {
     let g = world_from_camera
         .rotation
         .inverse_transform_vector(&Vector3::new(0.0, -1.0, 0.0));
-    g.x.atan2(g.y)
+    ardet_orient::roll_from_gravity(&g, 0.0).unwrap_or(0.0)
 }
 
 #[cfg(test)]

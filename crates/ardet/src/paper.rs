@@ -6,11 +6,7 @@
 //! needs each detection's `loc`, which the scale filter measures, so with SF off and OSM on the
 //! filter still measures geometry but never penalises (`apply_penalty = false`).
 
-use ardet_core::{
-    ArFrame, Detector, MapContext, MapObservation, Orientation, Pipeline, Result, ScaleContext,
-    ScaleFilter, SemanticMap, UprightView,
-};
-use ardet_core::{Detection, ScaleAssessment};
+use ardet_core::{Detector, Pipeline};
 use ardet_fuse::PaperFuser;
 use ardet_map::{MapConfig, OnlineSemanticMap};
 use ardet_orient::{GravityOrientation, OrientConfig};
@@ -95,9 +91,12 @@ pub struct PaperConfig {
     pub orientation: OrientConfig,
     /// The per-category scale database (shipped default: all 80 COCO categories).
     pub scale_db: ScaleDb,
-    /// Scale filter settings; `apply_penalty` is overridden by `modules.scale_filter`.
+    /// Scale filter settings. `apply_penalty` must stay `true`: whether the penalty applies
+    /// is `modules.scale_filter` (with SF off and OSM on the filter measures geometry for
+    /// the map and judges nothing); `false` here is refused ([`PaperError::Conflict`]).
     pub scale_filter: ScaleFilterConfig,
-    /// Map settings; its `scales` table is overridden by `scale_db`'s.
+    /// Map settings. Its `scales` table comes from `scale_db`; a table that is neither the
+    /// default nor `scale_db`'s is refused ([`PaperError::Conflict`]).
     pub map: MapConfig,
 }
 
@@ -124,6 +123,14 @@ pub enum PaperError {
         #[source]
         source: ardet_scale::ScaleError,
     },
+    /// A config field contradicts the field that decides it.
+    #[error("paper config {field}: {reason}")]
+    Conflict {
+        /// The field, e.g. `scale_filter.apply_penalty`.
+        field: &'static str,
+        /// Which field decides it instead.
+        reason: &'static str,
+    },
     /// The map configuration is invalid.
     #[error("semantic map configuration: {source}")]
     Map {
@@ -133,64 +140,15 @@ pub enum PaperError {
     },
 }
 
-/// A stage that can be switched off; off, it is the no-op of DESIGN §4 (identity orientation,
-/// `p_map = 1`).
-#[derive(Debug, Clone)]
-pub struct Switch<T> {
-    /// The stage.
-    pub stage: T,
-    /// Whether it runs.
-    pub enabled: bool,
-}
-
-impl<T: Orientation> Orientation for Switch<T> {
-    fn upright(&mut self, frame: &ArFrame<'_>) -> Result<UprightView> {
-        if self.enabled {
-            self.stage.upright(frame)
-        } else {
-            Ok(UprightView::identity(frame))
-        }
-    }
-}
-
-impl<T: SemanticMap> SemanticMap for Switch<T> {
-    fn observe(
-        &mut self,
-        ctx: &MapContext,
-        observations: &[MapObservation],
-        p_map: &mut Vec<f64>,
-    ) -> Result<()> {
-        if self.enabled {
-            self.stage.observe(ctx, observations, p_map)
-        } else {
-            p_map.extend(observations.iter().map(|_| 1.0));
-            Ok(())
-        }
-    }
-}
-
-impl<T: ScaleFilter> ScaleFilter for Switch<T> {
-    fn assess(
-        &mut self,
-        ctx: &ScaleContext<'_, '_>,
-        detections: &[Detection],
-        out: &mut Vec<ScaleAssessment>,
-    ) -> Result<()> {
-        if self.enabled {
-            self.stage.assess(ctx, detections, out)
-        } else {
-            out.extend(detections.iter().map(|_| ScaleAssessment::KEEP));
-            Ok(())
-        }
-    }
-}
-
 /// The paper's pipeline over any detector `D`.
+///
+/// A module switched off is `None`, which behaves as the stage's `()` no-op (`Option<T>`'s
+/// stage impls in `ardet-core`): identity orientation, `p_scale = 1`, `p_map = 1`.
 pub type PaperPipeline<D> = Pipeline<
-    Switch<GravityOrientation>,
+    Option<GravityOrientation>,
     D,
-    Switch<PaperScaleFilter>,
-    Switch<OnlineSemanticMap>,
+    Option<PaperScaleFilter>,
+    Option<OnlineSemanticMap>,
     PaperFuser,
 >;
 
@@ -200,10 +158,26 @@ pub fn paper_pipeline<D: Detector>(
     config: PaperConfig,
 ) -> Result<PaperPipeline<D>, PaperError> {
     let modules = config.modules;
-    let orientation = Switch {
-        stage: GravityOrientation::new(config.orientation),
-        enabled: modules.orientation,
-    };
+    // Two fields of the config are decided by other fields; a value that contradicts them is
+    // refused rather than silently replaced.
+    if !config.scale_filter.apply_penalty {
+        return Err(PaperError::Conflict {
+            field: "scale_filter.apply_penalty",
+            reason: "the penalty follows modules.scale_filter (with the filter off and the map \
+                     on, geometry is measured and no penalty applied); leave it true",
+        });
+    }
+    if config.map.scales != MapConfig::default().scales
+        && &config.map.scales != config.scale_db.table()
+    {
+        return Err(PaperError::Conflict {
+            field: "map.scales",
+            reason: "the map's minScale/maxScale come from scale_db; set scale_db instead",
+        });
+    }
+    let orientation = modules
+        .orientation
+        .then(|| GravityOrientation::new(config.orientation));
     let scale_config = ScaleFilterConfig {
         apply_penalty: modules.scale_filter,
         ..config.scale_filter
@@ -215,15 +189,9 @@ pub fn paper_pipeline<D: Detector>(
     let scale_filter = PaperScaleFilter::new(config.scale_db, scale_config)
         .map_err(|source| PaperError::ScaleFilter { source })?;
     // Geometry is measured whenever the filter or the map needs it.
-    let scale_filter = Switch {
-        stage: scale_filter,
-        enabled: modules.scale_filter || modules.semantic_map,
-    };
+    let scale_filter = (modules.scale_filter || modules.semantic_map).then_some(scale_filter);
     let map = OnlineSemanticMap::new(map_config).map_err(|source| PaperError::Map { source })?;
-    let map = Switch {
-        stage: map,
-        enabled: modules.semantic_map,
-    };
+    let map = modules.semantic_map.then_some(map);
     Ok(Pipeline::from_stages(
         orientation,
         detector,
@@ -237,7 +205,9 @@ pub fn paper_pipeline<D: Detector>(
 mod tests {
     use super::*;
     use ardet_core::nalgebra::{Isometry3, Point3, Vector3};
-    use ardet_core::{BBox, Category, DetectContext, Gravity, Intrinsics};
+    use ardet_core::{
+        ArFrame, BBox, Category, DetectContext, Detection, Gravity, Intrinsics, Result,
+    };
 
     #[test]
     fn row_names_follow_the_paper() {

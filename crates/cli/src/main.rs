@@ -18,6 +18,9 @@ Examples:
   ardet ablation                                 the paper's Tables 1 and 2 on 12 synthetic rooms
   ardet ablation --detector onnx:yolox_nano_416.onnx --sessions 2
                                                  the same with a real detector on the renders
+  ardet ablation --seeds 5                       every row's mean AP and 95 % interval over 5 seeds
+  ardet ablation --shard 2/4 --out s2            one of 4 independent jobs; then
+  ardet merge s1 s2 s3 s4 --out out/ablation     the same bytes as the unsharded run
   ardet sweep --param depth-noise --values 0,0.01,0.02,0.05
                                                  AP per configuration as the VIO gets noisier
   ardet synth --rooms 2 --images --out data      write sessions (session.json, frames.jsonl, PNGs, COCO GT)
@@ -98,6 +101,14 @@ enum Command {
     /// writes sweep.json and sweep_<param>.png: how the quality of the VIO output affects the
     /// method, the paper's open question.
     Sweep(commands::sweep::Args),
+    /// Merge the shards of a sharded `ablation` or `sweep` into the unsharded output.
+    ///
+    /// `ardet ablation --shard K/N --out shard_K` runs the sessions `i` with
+    /// `floor(i·N/T) = K−1` and writes shard_K/partial.json; `ardet merge shard_1 … shard_N
+    /// --out OUT` writes results.json, the tables, the plots and every row's COCO results
+    /// byte for byte as the unsharded run would. Shards are independent jobs (a CI matrix, a
+    /// Slurm array, `xargs -P`); every shard of one run is needed, each once.
+    Merge(commands::merge::Args),
     /// Import real RGB-D frames with metric ground truth as session folders.
     ///
     /// `ardet import realdata|sunrgbd|scannet PATH --out DIR [--points N|all] [--seed S]`
@@ -157,6 +168,7 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Detect(args) => commands::detect::run(&args),
         Command::Ablation(args) => commands::ablation::run(&args),
         Command::Sweep(args) => commands::sweep::run(&args),
+        Command::Merge(args) => commands::merge::run(&args),
         Command::Import(args) => commands::import::run(&args),
         Command::Study(args) => commands::study::run(&args),
     }

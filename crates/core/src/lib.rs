@@ -57,10 +57,12 @@ pub mod conventions;
 mod detection;
 mod error;
 mod frame;
+pub mod hash;
 pub mod limits;
 mod pipeline;
 mod scale_range;
 mod stage;
+mod view;
 
 pub use bbox::BBox;
 pub use camera::Intrinsics;
@@ -75,6 +77,7 @@ pub use stage::{
     DetectContext, Detector, Factors, Fuser, MapContext, MapObservation, Orientation, ScaleContext,
     ScaleFilter, SemanticMap,
 };
+pub use view::View;
 
 /// Re-exported so that consumers use the same `nalgebra` as the stage traits.
 pub use nalgebra;

@@ -238,3 +238,70 @@ macro_rules! forward_impls {
 }
 
 forward_impls!(Box<T>, &mut T);
+
+/// `Option<T>` of any stage: `Some(stage)` runs it, `None` behaves exactly as the stage's
+/// `()` no-op (identity orientation, no detections, [`ScaleAssessment::KEEP`], `p_map = 1`,
+/// `p = p_l`) — a stage switched on or off at run time without a second type, like tower's
+/// `option_layer`.
+///
+/// ```
+/// use ardet_core::{Fuser, Factors, Detection, BBox, Category};
+/// let d = Detection { bbox: BBox::new(0.0, 0.0, 1.0, 1.0)?, label: Category::from_name("cup")?, p_l: 0.6 };
+/// let off: Option<()> = None;
+/// assert_eq!(off.fuse(&d, &Factors::new(0.6, 0.5, 0.5)), 0.6);
+/// # Ok::<(), ardet_core::Error>(())
+/// ```
+impl<T: Orientation> Orientation for Option<T> {
+    fn upright(&mut self, frame: &ArFrame<'_>) -> Result<UprightView> {
+        match self {
+            Some(stage) => stage.upright(frame),
+            None => ().upright(frame),
+        }
+    }
+}
+
+impl<T: Detector> Detector for Option<T> {
+    fn detect(&mut self, ctx: &DetectContext<'_, '_>, out: &mut Vec<Detection>) -> Result<()> {
+        match self {
+            Some(stage) => stage.detect(ctx, out),
+            None => ().detect(ctx, out),
+        }
+    }
+}
+
+impl<T: ScaleFilter> ScaleFilter for Option<T> {
+    fn assess(
+        &mut self,
+        ctx: &ScaleContext<'_, '_>,
+        detections: &[Detection],
+        out: &mut Vec<ScaleAssessment>,
+    ) -> Result<()> {
+        match self {
+            Some(stage) => stage.assess(ctx, detections, out),
+            None => ().assess(ctx, detections, out),
+        }
+    }
+}
+
+impl<T: SemanticMap> SemanticMap for Option<T> {
+    fn observe(
+        &mut self,
+        ctx: &MapContext,
+        observations: &[MapObservation],
+        p_map: &mut Vec<f64>,
+    ) -> Result<()> {
+        match self {
+            Some(stage) => stage.observe(ctx, observations, p_map),
+            None => ().observe(ctx, observations, p_map),
+        }
+    }
+}
+
+impl<T: Fuser> Fuser for Option<T> {
+    fn fuse(&self, detection: &Detection, factors: &Factors) -> f64 {
+        match self {
+            Some(stage) => stage.fuse(detection, factors),
+            None => ().fuse(detection, factors),
+        }
+    }
+}

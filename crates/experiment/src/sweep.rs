@@ -1,8 +1,8 @@
-//! `ardet sweep`: the ablation rerun while one sensor parameter varies — the paper's open
+//! The sweep behind `ardet sweep`: the ablation rerun while one sensor parameter varies — the paper's open
 //! question of how the quality of the VIO output affects the method (§5, future work).
 
 use std::fmt::Write as _;
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 use anyhow::{Context, Result, bail};
 use ardet_eval::report::{Series, write_line_plot};
@@ -10,9 +10,10 @@ use ardet_synth::generate::SynthConfig;
 use ardet_synth::sim_detector::SimDetectorParams;
 use serde_json::json;
 
-use super::ablation::DataArgs;
-use crate::ablation::{DetectorChoice, run_rows, score_rows};
-use crate::output::StagedDir;
+use crate::data::DataSpec;
+use crate::run::{Partial, RunResults, Shard};
+use crate::scoring::score_rows;
+use crate::setup::DetectorChoice;
 
 /// The parameters `ardet sweep` can vary.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
@@ -32,7 +33,22 @@ pub enum Param {
 }
 
 impl Param {
-    fn label(self) -> &'static str {
+    /// Every parameter.
+    pub const ALL: [Param; 5] = [
+        Param::DepthNoise,
+        Param::PointsPerFrame,
+        Param::PoseDrift,
+        Param::GravityNoise,
+        Param::RollSensitivity,
+    ];
+
+    /// The parameter named `name` (as [`Param::name`] writes it).
+    pub fn from_name(name: &str) -> Option<Param> {
+        Param::ALL.into_iter().find(|p| p.name() == name)
+    }
+
+    /// The axis label of the plot.
+    pub fn label(self) -> &'static str {
         match self {
             Param::DepthNoise => "depth noise (fraction of depth)",
             Param::PointsPerFrame => "points per frame",
@@ -42,7 +58,8 @@ impl Param {
         }
     }
 
-    fn name(self) -> &'static str {
+    /// The name on the command line and in file names.
+    pub fn name(self) -> &'static str {
         match self {
             Param::DepthNoise => "depth-noise",
             Param::PointsPerFrame => "points-per-frame",
@@ -53,7 +70,7 @@ impl Param {
     }
 
     /// Applies `value` to the synthetic configuration or the detector.
-    fn apply(
+    pub fn apply(
         self,
         value: f64,
         config: &mut SynthConfig,
@@ -93,87 +110,144 @@ fn scale_roll_effects(params: &mut SimDetectorParams, s: f64) {
     roll.logit_penalty *= s;
 }
 
-/// Options of `ardet sweep`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
+/// What `ardet sweep` is asked to do.
+#[derive(Debug, Clone)]
+pub struct SweepOptions {
     /// The parameter to vary.
-    #[arg(long, value_enum)]
     pub param: Param,
-    /// Its values, comma separated (e.g. `0,0.01,0.02,0.05`).
-    #[arg(long, value_delimiter = ',', num_args = 1.., required = true)]
+    /// Its values, in order.
     pub values: Vec<f64>,
-    #[command(flatten)]
-    pub data: DataArgs,
-    /// Output folder: sweep.json and sweep_<param>.png (replaced whole on success).
-    #[arg(long, default_value = "out/sweep")]
-    pub out: PathBuf,
-    /// Replace `--out` even when it holds files ardet did not write.
-    #[arg(long)]
-    pub force: bool,
+    /// Sessions, detector and settings.
+    pub data: DataSpec,
+    /// Which shard to run (`Shard::WHOLE`: all sessions, then the report).
+    pub shard: Shard,
+    /// Show a progress bar.
+    pub progress: bool,
 }
 
-/// Runs the sweep, prints AP per configuration and value, writes the JSON and the plot.
-pub fn run(args: &Args) -> Result<()> {
-    if args.data.from.is_some() && args.param != Param::RollSensitivity {
+/// Runs the sweep into `out`: `sweep.json`, the plot and the table of a whole run, or the
+/// `partial.json` of a shard. Returns the text for standard output and the files written
+/// (relative to `out`).
+pub fn run_sweep(options: &SweepOptions, out: &Path) -> Result<(String, Vec<PathBuf>)> {
+    let data = &options.data;
+    if data.from.is_some() && options.param != Param::RollSensitivity {
         bail!(
             "--from: recorded sessions cannot be regenerated with another {}",
-            args.param.name()
+            options.param.name()
         );
     }
-    let base = args.data.setup()?;
-    let staged = StagedDir::new(&args.out, args.force, &args.data.input_paths())?;
-    let mut by_row: Vec<Series> = base
-        .row_specs()
-        .into_iter()
-        .map(|r| Series {
-            name: r.name,
-            points: Vec::with_capacity(args.values.len()),
-        })
-        .collect();
-    let mut records = Vec::new();
-    for (i, &value) in args.values.iter().enumerate() {
+    let base = data.setup()?;
+    let total = data.session_count()?;
+    let range = options.shard.range(total);
+    let mut runs = Vec::with_capacity(options.values.len());
+    for (i, &value) in options.values.iter().enumerate() {
         let mut setup = base.clone();
-        let mut config = args.data.synth_config();
-        args.param.apply(value, &mut config, &mut setup.detector)?;
-        eprintln!(
-            "[{}/{}] {} = {value}",
-            i + 1,
-            args.values.len(),
-            args.param.name()
-        );
-        let sessions = args.data.sessions(&config)?;
-        let rows = run_rows(&setup, &sessions, true)?;
-        let scored = score_rows(&sessions, &rows, None)?;
+        let mut config = data.synth_config();
+        options
+            .param
+            .apply(value, &mut config, &mut setup.detector)?;
+        if options.progress {
+            eprintln!(
+                "[{}/{}] {} = {value}",
+                i + 1,
+                options.values.len(),
+                options.param.name()
+            );
+        }
+        let sessions = data.sessions_in(&config, range.clone())?;
+        runs.push((
+            value,
+            RunResults::run(&setup, &sessions, range.start, options.progress)?,
+        ));
+    }
+    let partial = Partial {
+        kind: format!("sweep {}", options.param.name()),
+        config: format!(
+            "sweep {} values={:?} {}",
+            options.param.name(),
+            options.values,
+            crate::ablation::fingerprint(&crate::AblationOptions {
+                data: data.clone(),
+                shard: Shard::WHOLE,
+                seeds: 1,
+                list_detections: false,
+                tide: false,
+                progress: false,
+            })
+        ),
+        shard: options.shard,
+        sessions_total: total,
+        runs,
+    };
+    if options.shard != Shard::WHOLE {
+        partial.write(out)?;
+        return Ok((
+            format!(
+                "shard {}: sessions {}..{} of {total}; merge every shard's folder with `ardet merge`\n",
+                options.shard, range.start, range.end
+            ),
+            vec![PathBuf::from(crate::run::PARTIAL_FILE)],
+        ));
+    }
+    write_sweep_report(&partial, out)
+}
+
+/// Writes `sweep.json`, `sweep_<param>.png` and returns the table: the same for a whole run
+/// and for `ardet merge` of its shards.
+pub fn write_sweep_report(partial: &Partial, out: &Path) -> Result<(String, Vec<PathBuf>)> {
+    let param = partial
+        .kind
+        .strip_prefix("sweep ")
+        .and_then(Param::from_name)
+        .with_context(|| format!("partial results of `{}`, not of a sweep", partial.kind))?;
+    let values: Vec<f64> = partial.runs.iter().map(|(v, _)| *v).collect();
+    let mut by_row: Vec<Series> = Vec::new();
+    let mut records = Vec::new();
+    for (value, results) in &partial.runs {
+        let scored = score_rows(
+            &results.gt_original,
+            &results.gt_upright,
+            &results.rows,
+            None,
+        )?;
+        if by_row.is_empty() {
+            by_row = scored
+                .iter()
+                .map(|r| Series {
+                    name: r.name.clone(),
+                    points: Vec::with_capacity(values.len()),
+                })
+                .collect();
+        }
         for (series, row) in by_row.iter_mut().zip(&scored) {
-            series.points.push((value, 100.0 * row.summary.ap.max(0.0)));
+            series
+                .points
+                .push((*value, 100.0 * row.summary.ap.max(0.0)));
             records
                 .push(json!({"value": value, "row": row.name, "summary": row.summary.to_array()}));
         }
     }
-    let json_path = staged.path().join("sweep.json");
+    let json_path = out.join("sweep.json");
     let doc = json!({
-        "param": args.param.name(),
-        "values": args.values,
+        "param": param.name(),
+        "values": values,
         "summary_keys": ardet_eval::CocoSummary::KEYS,
         "results": records,
     });
     std::fs::write(&json_path, doc.to_string() + "\n")
         .with_context(|| format!("writing {}", json_path.display()))?;
-    let plot_path = staged
-        .path()
-        .join(format!("sweep_{}.png", args.param.name()));
+    let plot = format!("sweep_{}.png", param.name());
     write_line_plot(
-        &plot_path,
-        &format!("AP vs {}", args.param.name()),
-        args.param.label(),
+        &out.join(&plot),
+        &format!("AP vs {}", param.name()),
+        param.label(),
         "AP (%)",
         &by_row,
     )?;
-    let (json_path, plot_path) = (staged.final_name(&json_path), staged.final_name(&plot_path));
-    staged.commit("sweep")?;
-    print!("{}", table(args.param, &args.values, &by_row));
-    eprintln!("wrote {} and {}", json_path.display(), plot_path.display());
-    Ok(())
+    Ok((
+        table(param, &values, &by_row),
+        vec![PathBuf::from("sweep.json"), PathBuf::from(plot)],
+    ))
 }
 
 fn table(param: Param, values: &[f64], by_row: &[Series]) -> String {

@@ -16,7 +16,8 @@ use ardet_core::{
 };
 use ardet_fuzz_targets::{DecoderChoice, SeedTensor, encode_decoder_input};
 use ardet_map::{MapConfig, OnlineSemanticMap};
-use ardet_synth::session::{DepthMap, RgbImage, write_depth_png, write_png};
+use ardet_session::image::{write_depth_png, write_png};
+use ardet_session::{DepthMap, RgbImage};
 
 fn seeds_dir(target: &str) -> PathBuf {
     PathBuf::from(concat!(env!("CARGO_MANIFEST_DIR"), "/../../fuzz/seeds")).join(target)

@@ -27,10 +27,11 @@ use ardet_detect::{
     DecoderBinding, OutputLayout, SsdOutputs, TensorView, decode_tf_ssd, decode_ultralytics,
     decode_yolox,
 };
-use ardet_synth::detections::{RecordedDetections, View};
+use ardet_session::image::read_depth_png;
+use ardet_session::{RecordedDetections, View};
+use ardet_session::{Session, unsafe_relative_path};
 use ardet_synth::furniture::{FurnitureLibrary, Manifest};
 use ardet_synth::mesh::{Mesh, ObjImport, UpAxis};
-use ardet_synth::session::{Session, read_depth_png, unsafe_relative_path};
 use ardet_synth::trajectory::MotionProfile;
 
 /// Inputs longer than this (1 MiB) are ignored by every target.
@@ -145,7 +146,7 @@ pub fn detections(data: &[u8]) {
         return;
     }
     let Some(dir) = temp_dir() else { return };
-    if std::fs::write(dir.path().join(ardet_synth::detections::FILE_NAME), data).is_err() {
+    if std::fs::write(dir.path().join(ardet_session::detections::FILE_NAME), data).is_err() {
         return;
     }
     if let Ok(rec) = RecordedDetections::read(dir.path()) {

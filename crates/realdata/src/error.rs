@@ -26,7 +26,7 @@ pub enum RealdataError {
     },
     /// An error from the session format (writing or reading a session).
     #[error(transparent)]
-    Session(#[from] ardet_synth::SynthError),
+    Session(#[from] ardet_session::SessionError),
     /// An error from `ardet-orient` (the upright view).
     #[error(transparent)]
     Orient(#[from] ardet_orient::OrientError),

@@ -73,9 +73,9 @@ use std::path::{Path, PathBuf};
 
 use ardet_core::{BBox, Category, Gravity, Intrinsics};
 use ardet_orient::{GravityOrientation, OrientConfig};
-use ardet_synth::gt::GtInstance;
+use ardet_session::gt::GtInstance;
+use ardet_session::{DepthMap, FrameGt, ObjectInfo, Session, SessionFrame};
 use ardet_synth::rng::SynthRng;
-use ardet_synth::session::{DepthMap, FrameGt, ObjectInfo, Session, SessionFrame};
 use nalgebra::{Isometry3, Point3, Vector3};
 
 use crate::annotations::{AnnotatedBox3d, AnnotatedFrame, AnnotatedObject, Annotations};
@@ -391,7 +391,7 @@ fn build_session(
             points_in_world,
             image_path: Some(format!("images/{index:06}.jpg")),
             image: None,
-            depth_path: Some(ardet_synth::session::depth_file_name(index)),
+            depth_path: Some(ardet_session::depth_file_name(index)),
             depth: Some(depth),
             truth: None,
         });

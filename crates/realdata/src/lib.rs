@@ -22,7 +22,7 @@
 //! ```no_run
 //! use ardet_realdata::import::{ImportOptions, PointsChoice, import};
 //! use ardet_realdata::source::Dataset;
-//! use ardet_synth::session::Session;
+//! use ardet_session::Session;
 //! use std::path::Path;
 //!
 //! let options = ImportOptions { points: PointsChoice::Sample(300), seed: 0 };

@@ -465,7 +465,7 @@ pub fn read_json<T: DeserializeOwned>(path: &Path) -> Result<T> {
 
 /// Checks that `rel` (found in `file` at `field`) stays inside the realdata folder.
 pub(crate) fn check_rel(file: &Path, field: &str, rel: &str) -> Result<()> {
-    match ardet_synth::session::unsafe_relative_path(rel) {
+    match ardet_session::unsafe_relative_path(rel) {
         None => Ok(()),
         Some(why) => Err(format_err(
             file,

@@ -29,8 +29,8 @@ use ardet_core::nalgebra::Point3;
 use ardet_core::{BBox, Category, Detection, Orientation, ScaleContext, ScaleFilter};
 use ardet_orient::{GravityOrientation, OrientConfig};
 use ardet_scale::{GeometrySource, PaperScaleFilter, ScaleDb, ScaleFilterConfig, SizeEstimator};
+use ardet_session::Session;
 use ardet_synth::rng::{SynthRng, mix64};
-use ardet_synth::session::Session;
 use serde::Serialize;
 
 use crate::annotations::{self, AnnotatedObject, Annotations};

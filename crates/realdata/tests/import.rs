@@ -11,7 +11,7 @@ use ardet_realdata::annotations::Annotations;
 use ardet_realdata::geometry::{ardet_box_corners, ardet_from_dataset, ardet_object_pose};
 use ardet_realdata::import::{ImportOptions, PointsChoice, import};
 use ardet_realdata::source::{Dataset, DatasetKind, F32Array, RealData};
-use ardet_synth::session::Session;
+use ardet_session::Session;
 use nalgebra::{Point3, Vector3};
 use serde_json::Value;
 

@@ -13,21 +13,18 @@ use std::path::Path;
 use ardet_core::{BBox, Category};
 use serde_json::{Value, json};
 
-use crate::error::{Result, SynthError, io_err};
-use crate::gt::GtInstance;
-use crate::session::{Ctx, FrameGt, Session, image_file_name};
+use crate::error::{Result, SessionError, io_err};
+use crate::format::FORMAT_VERSION;
+use crate::gt::{FrameGt, GtInstance};
+use crate::json::Ctx;
 
-/// The COCO document of one view's ground truth.
-pub fn to_json(gt: &[FrameGt], session: &Session, view: &str) -> Value {
+/// The COCO document of one view's ground truth; `file_name` gives each frame's image file
+/// (the session's `image` path of that frame).
+pub fn to_json(gt: &[FrameGt], view: &str, file_name: &dyn Fn(u64) -> String) -> Value {
     let images: Vec<Value> = gt
         .iter()
         .map(|f| {
-            let file = session
-                .frames
-                .iter()
-                .find(|fr| fr.index == f.frame_index)
-                .and_then(|fr| fr.image_path.clone())
-                .unwrap_or_else(|| image_file_name(f.frame_index));
+            let file = file_name(f.frame_index);
             json!({"id": f.frame_index, "file_name": file, "width": f.width, "height": f.height})
         })
         .collect();
@@ -58,7 +55,7 @@ pub fn to_json(gt: &[FrameGt], session: &Session, view: &str) -> Value {
         .map(|c| json!({"id": c.coco_id(), "name": c.name()}))
         .collect();
     json!({
-        "info": {"description": format!("ardet-synth ground truth, {view} view"), "version": crate::session::FORMAT_VERSION},
+        "info": {"description": format!("ardet-synth ground truth, {view} view"), "version": FORMAT_VERSION},
         "images": images,
         "annotations": annotations,
         "categories": categories,
@@ -66,8 +63,13 @@ pub fn to_json(gt: &[FrameGt], session: &Session, view: &str) -> Value {
 }
 
 /// Writes a COCO file (compact JSON, deterministic).
-pub fn write(path: &Path, gt: &[FrameGt], session: &Session, view: &str) -> Result<()> {
-    let v = to_json(gt, session, view);
+pub fn write(
+    path: &Path,
+    gt: &[FrameGt],
+    view: &str,
+    file_name: &dyn Fn(u64) -> String,
+) -> Result<()> {
+    let v = to_json(gt, view, file_name);
     std::fs::write(path, v.to_string() + "\n").map_err(io_err(path))
 }
 
@@ -81,14 +83,14 @@ pub fn read(path: &Path) -> Result<Vec<FrameGt>> {
     let text = ardet_core::limits::read_text_file(path, ardet_core::limits::MAX_COCO_FILE_BYTES)
         .map_err(io_err(path))?;
     ardet_eval::CocoInstances::from_json_str(&path.display().to_string(), &text).map_err(|e| {
-        SynthError::Format {
+        SessionError::Format {
             path: path.to_path_buf(),
             line: 0,
             field: String::new(),
             reason: format!("not valid COCO ground truth ({e})"),
         }
     })?;
-    let root: Value = serde_json::from_str(&text).map_err(|e| SynthError::Format {
+    let root: Value = serde_json::from_str(&text).map_err(|e| SessionError::Format {
         path: path.to_path_buf(),
         line: e.line(),
         field: String::new(),

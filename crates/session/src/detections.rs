@@ -15,32 +15,14 @@ use std::collections::BTreeMap;
 use std::io::Write;
 use std::path::Path;
 
-use ardet_core::{BBox, Category, Detection};
+use ardet_core::{BBox, Category, DetectContext, Detection, Detector, Orientation, View};
 use serde_json::{Value, json};
 
-use crate::error::{Result, SynthError, io_err};
+use crate::error::{Result, SessionError, io_err};
+use crate::session::Session;
 
 /// The file name inside a session folder.
 pub const FILE_NAME: &str = "detections.jsonl";
-
-/// The two views detections can be recorded in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum View {
-    /// The camera's original image.
-    Original,
-    /// The upright virtual view of the orientation stage.
-    Upright,
-}
-
-impl View {
-    /// `"original"` or `"upright"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            View::Original => "original",
-            View::Upright => "upright",
-        }
-    }
-}
 
 /// Recorded detections by `(view, frame index)`.
 #[derive(Debug, Clone, Default, PartialEq)]
@@ -59,6 +41,11 @@ impl RecordedDetections {
         self.by_frame.insert((view, frame), detections);
     }
 
+    /// Adds every frame of `other` (replacing frames recorded in both).
+    pub fn extend(&mut self, other: RecordedDetections) {
+        self.by_frame.extend(other.by_frame);
+    }
+
     /// The detections of one frame in one view, if recorded.
     pub fn get(&self, view: View, frame: u64) -> Option<&[Detection]> {
         self.by_frame.get(&(view, frame)).map(Vec::as_slice)
@@ -70,7 +57,7 @@ impl RecordedDetections {
     }
 
     /// Writes `detections.jsonl` into `dir` (lines ordered by view, then frame), in place:
-    /// like [`crate::session::Session::write`], not atomic on its own.
+    /// like `Session::write`, not atomic on its own.
     pub fn write(&self, dir: &Path) -> Result<()> {
         let path = dir.join(FILE_NAME);
         let mut out = std::io::BufWriter::new(std::fs::File::create(&path).map_err(io_err(&path))?);
@@ -99,7 +86,7 @@ impl RecordedDetections {
         loop {
             let more =
                 ardet_core::limits::read_line_limited(&mut reader, &mut line).map_err(|e| {
-                    SynthError::Format {
+                    SessionError::Format {
                         path: path.clone(),
                         line: line_no + 1,
                         field: String::new(),
@@ -113,7 +100,7 @@ impl RecordedDetections {
             if line.trim().is_empty() {
                 continue;
             }
-            let err = |field: &str, reason: String| SynthError::Format {
+            let err = |field: &str, reason: String| SessionError::Format {
                 path: path.clone(),
                 line: line_no,
                 field: field.to_owned(),
@@ -201,6 +188,95 @@ impl RecordedDetections {
     }
 }
 
+/// Runs `detector` on every frame of `session` behind `orientation` (`None`: the original
+/// view) and records its detections under `view` — the orientation and detector stages
+/// alone, called as [`ardet_core::Pipeline`] calls them (validated frame, validated
+/// detections). The one detection pass of the experiment harness and of
+/// `ardet synth --detections`.
+pub fn record_frames<O: Orientation, D: Detector>(
+    mut orientation: Option<O>,
+    mut detector: D,
+    session: &Session,
+    view: View,
+) -> Result<RecordedDetections> {
+    let mut recorded = RecordedDetections::new();
+    let mut detections: Vec<Detection> = Vec::new();
+    for f in &session.frames {
+        let stage = |source| SessionError::Stage {
+            frame: f.index,
+            source,
+        };
+        let frame = f.ar_frame(&session.intrinsics)?;
+        frame.validate().map_err(stage)?;
+        let upright = orientation.upright(&frame).map_err(stage)?;
+        detections.clear();
+        detector
+            .detect(&DetectContext::new(&frame, &upright), &mut detections)
+            .map_err(stage)?;
+        for (i, d) in detections.iter().enumerate() {
+            d.validate(&format!("detections[{i}]"))
+                .map_err(|e| stage(ardet_core::Error::stage(ardet_core::StageKind::Detector, e)))?;
+        }
+        recorded.insert(view, f.index, detections.clone());
+    }
+    Ok(recorded)
+}
+
+/// Replays recorded detections as a [`Detector`]: on each frame it returns what was recorded
+/// for that frame's index in one view, and fails (naming the frame and the view) where
+/// nothing was. The view must be the one the pipeline detects in ([`View::of_orientation`]).
+///
+/// ```
+/// use ardet_core::{BBox, Category, Detection, Pipeline, View};
+/// use ardet_session::{RecordedDetections, RecordedDetector};
+/// let mut recorded = RecordedDetections::new();
+/// let chair = Category::from_name("chair")?;
+/// let chair = Detection { bbox: BBox::new(1.0, 1.0, 9.0, 9.0)?, label: chair, p_l: 0.75 };
+/// recorded.insert(View::Original, 0, vec![chair]);
+/// let mut pipeline = Pipeline::new().with_detector(RecordedDetector::new(&recorded, View::Original));
+/// # let k = ardet_core::Intrinsics::new(10.0, 10.0, 5.0, 5.0, 10, 10)?;
+/// # let gravity = ardet_core::Gravity::InCamera(ardet_core::nalgebra::Vector3::new(0.0, 1.0, 0.0));
+/// # let frame = ardet_core::ArFrame::new(k, ardet_core::nalgebra::Isometry3::identity(), gravity);
+/// let out = pipeline.run(&frame)?;
+/// assert_eq!(out.detections[0].p_l, 0.75);
+/// # Ok::<(), Box<dyn std::error::Error>>(())
+/// ```
+#[derive(Debug, Clone, Copy)]
+pub struct RecordedDetector<'a> {
+    recorded: &'a RecordedDetections,
+    view: View,
+}
+
+impl<'a> RecordedDetector<'a> {
+    /// Replays `recorded`'s detections of `view`.
+    pub fn new(recorded: &'a RecordedDetections, view: View) -> Self {
+        RecordedDetector { recorded, view }
+    }
+}
+
+impl Detector for RecordedDetector<'_> {
+    fn detect(
+        &mut self,
+        ctx: &DetectContext<'_, '_>,
+        out: &mut Vec<Detection>,
+    ) -> ardet_core::Result<()> {
+        let cached = self
+            .recorded
+            .get(self.view, ctx.frame.index)
+            .ok_or_else(|| {
+                ardet_core::Error::stage(
+                    ardet_core::StageKind::Detector,
+                    format!(
+                        "no recorded {} detections for frame {}",
+                        self.view, ctx.frame.index
+                    ),
+                )
+            })?;
+        out.extend_from_slice(cached);
+        Ok(())
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -262,7 +338,7 @@ mod tests {
             std::fs::write(dir.path().join(FILE_NAME), text).unwrap();
             let e = RecordedDetections::read(dir.path()).unwrap_err();
             match &e {
-                SynthError::Format { path, field: f, .. } => {
+                SessionError::Format { path, field: f, .. } => {
                     assert!(path.ends_with(FILE_NAME));
                     assert_eq!(f, field, "{e}");
                 }
@@ -272,7 +348,7 @@ mod tests {
         std::fs::remove_file(dir.path().join(FILE_NAME)).unwrap();
         assert!(matches!(
             RecordedDetections::read(dir.path()),
-            Err(SynthError::Io { .. })
+            Err(SessionError::Io { .. })
         ));
     }
 }

@@ -5,11 +5,11 @@ use ardet_core::Category;
 use nalgebra::{Affine2, Point2};
 
 use crate::gt::GtInstance;
-use crate::session::RgbImage;
+use crate::image::RgbImage;
 
 /// A bright colour per category (stable across runs).
 pub fn category_colour(c: Category) -> [u8; 3] {
-    let h = crate::rng::mix64(c.coco_id() as u64 * 0x9E37_79B9);
+    let h = ardet_core::hash::mix64(c.coco_id() as u64 * 0x9E37_79B9);
     let pick = |s: u32| 80 + ((h >> s) & 0x7F) as u8 + 48;
     let mut rgb = [pick(0), pick(8), pick(16)];
     rgb[(h % 3) as usize] = 255;

@@ -26,3 +26,16 @@ pub struct GtInstance {
     /// The object's true metric extent `[width, depth, height]`, metres.
     pub extent_m: [f64; 3],
 }
+
+/// Ground truth of one view of one frame.
+#[derive(Debug, Clone, PartialEq)]
+pub struct FrameGt {
+    /// Frame index (the COCO image id).
+    pub frame_index: u64,
+    /// Width of the view's image.
+    pub width: u32,
+    /// Height of the view's image.
+    pub height: u32,
+    /// Visible instances, by object id.
+    pub instances: Vec<GtInstance>,
+}

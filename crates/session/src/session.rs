@@ -38,53 +38,31 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use ardet_core::{ArFrame, Category, DepthView, Gravity, ImageView, Intrinsics};
+use ardet_core::{ArFrame, Category, Gravity, Intrinsics};
 use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
 use serde_json::{Value, json};
 
-use crate::error::{Result, SynthError, io_err};
-use crate::gt::GtInstance;
-use crate::trajectory::HoldMode;
+use crate::error::{Result, SessionError, io_err};
+use crate::format::{
+    FORMAT_NAME, FORMAT_VERSION, check_safe_path, depth_file_name, image_file_name,
+    unsafe_relative_path,
+};
+use crate::gt::FrameGt;
+use crate::image::{DepthMap, RgbImage, read_depth_png, read_png, write_depth_png, write_png};
+use crate::json::{Ctx, kind};
 
-/// The format name in `session.json`.
-pub const FORMAT_NAME: &str = "ardet-session";
-/// The format version this crate writes and reads.
-pub const FORMAT_VERSION: u64 = 1;
-
-/// A tightly packed RGB8 image.
-#[derive(Debug, Clone, PartialEq, Eq)]
-pub struct RgbImage {
-    /// Width in pixels.
-    pub width: u32,
-    /// Height in pixels.
-    pub height: u32,
-    /// `3 · width · height` bytes, row-major.
-    pub data: Vec<u8>,
-}
-
-impl RgbImage {
-    /// A borrowed view for [`ArFrame`].
-    pub fn view(&self) -> Result<ImageView<'_>> {
-        Ok(ImageView::rgb8(&self.data, self.width, self.height)?)
-    }
-}
-
-/// A metric depth map registered to a frame's colour camera (same pose, own intrinsics).
-#[derive(Debug, Clone, PartialEq)]
-pub struct DepthMap {
-    /// The depth camera's intrinsics `K_d`; its width and height are the map's size.
-    pub intrinsics: Intrinsics,
-    /// `width · height` values, row-major: metres along the optical axis (camera `z`),
-    /// `0` = hole (no depth).
-    pub data_m: Vec<f32>,
-}
-
-impl DepthMap {
-    /// A borrowed view for [`ArFrame::with_depth`] (fails when the buffer length does not
-    /// match the intrinsics' size).
-    pub fn view(&self) -> Result<DepthView<'_>> {
-        Ok(DepthView::new(&self.data_m, self.intrinsics)?)
-    }
+/// How the user held the phone (recorded per synthetic frame in `truth.hold`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum HoldMode {
+    /// θ ≈ 90°.
+    Portrait = 0,
+    /// θ ≈ 0°.
+    Landscape,
+    /// θ ≈ 180°.
+    LandscapeFlipped,
+    /// θ at least 15° from any multiple of 90°.
+    Tilted,
 }
 
 /// What only a simulator knows about a frame.
@@ -154,19 +132,6 @@ impl SessionFrame {
     }
 }
 
-/// Ground truth of one view of one frame.
-#[derive(Debug, Clone, PartialEq)]
-pub struct FrameGt {
-    /// Frame index (the COCO image id).
-    pub frame_index: u64,
-    /// Width of the view's image.
-    pub width: u32,
-    /// Height of the view's image.
-    pub height: u32,
-    /// Visible instances, by object id.
-    pub instances: Vec<GtInstance>,
-}
-
 /// One object of a synthetic room.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectInfo {
@@ -205,36 +170,6 @@ pub struct Session {
     pub dataset: Option<String>,
 }
 
-/// The image file name of frame `index`.
-pub fn image_file_name(index: u64) -> String {
-    format!("images/{index:06}.png")
-}
-
-/// The depth map file name of frame `index`.
-pub fn depth_file_name(index: u64) -> String {
-    format!("depth/{index:06}.png")
-}
-
-/// Why `rel` is not a safe path inside a session folder (relative, `/`-separated, no `..`,
-/// not absolute, not empty), or `None` when it is.
-pub fn unsafe_relative_path(rel: &str) -> Option<&'static str> {
-    use std::path::Component;
-    if rel.is_empty() {
-        return Some("empty path");
-    }
-    if rel.starts_with('/') || rel.contains('\\') || rel.contains(':') {
-        return Some("absolute or not a '/'-separated relative path");
-    }
-    for c in Path::new(rel).components() {
-        match c {
-            Component::ParentDir => return Some("contains a '..' component"),
-            Component::RootDir | Component::Prefix(_) => return Some("absolute path"),
-            Component::CurDir | Component::Normal(_) => {}
-        }
-    }
-    None
-}
-
 fn pose_json(field: &str, p: &Isometry3<f64>) -> Result<Value> {
     let q = p.rotation.quaternion();
     let t = p.translation.vector;
@@ -245,7 +180,7 @@ fn pose_json(field: &str, p: &Isometry3<f64>) -> Result<Value> {
 
 fn check_finite_all(field: &str, vals: &[f64]) -> Result<()> {
     if let Some(i) = vals.iter().position(|v| !v.is_finite()) {
-        return Err(SynthError::Format {
+        return Err(SessionError::Format {
             path: PathBuf::new(),
             line: 0,
             field: format!("{field}[{i}]"),
@@ -300,7 +235,7 @@ impl SessionFrame {
                 v["depth"] = json!({"path": rel, "intrinsics": intrinsics_json(&d.intrinsics)});
             }
             (None, Some(_)) => {
-                return Err(SynthError::Format {
+                return Err(SessionError::Format {
                     path: PathBuf::new(),
                     line: 0,
                     field: "depth".into(),
@@ -333,18 +268,6 @@ impl SessionFrame {
         self.depth_path
             .clone()
             .unwrap_or_else(|| depth_file_name(self.index))
-    }
-}
-
-fn check_safe_path(field: &str, rel: &str) -> Result<()> {
-    match unsafe_relative_path(rel) {
-        None => Ok(()),
-        Some(why) => Err(SynthError::Format {
-            path: PathBuf::new(),
-            line: 0,
-            field: field.to_owned(),
-            reason: format!("{rel:?}: {why} (session paths stay inside the session folder)"),
-        }),
     }
 }
 
@@ -406,13 +329,14 @@ impl Session {
     /// (`crates/cli/src/output.rs`).
     pub fn write(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
-        let header =
-            serde_json::to_string_pretty(&self.header_json()?).map_err(|e| SynthError::Format {
+        let header = serde_json::to_string_pretty(&self.header_json()?).map_err(|e| {
+            SessionError::Format {
                 path: dir.join("session.json"),
                 line: 0,
                 field: String::new(),
                 reason: e.to_string(),
-            })?;
+            }
+        })?;
         let p = dir.join("session.json");
         std::fs::write(&p, header + "\n").map_err(io_err(&p))?;
         let p = dir.join("frames.jsonl");
@@ -435,11 +359,18 @@ impl Session {
                 write_depth_png(&dir.join(f.depth_file()), d)?;
             }
         }
+        let file_name = |index: u64| {
+            self.frames
+                .iter()
+                .find(|fr| fr.index == index)
+                .and_then(|fr| fr.image_path.clone())
+                .unwrap_or_else(|| image_file_name(index))
+        };
         if let Some(gt) = &self.gt_original {
-            crate::coco::write(&dir.join("gt_original.json"), gt, self, "original")?;
+            crate::coco::write(&dir.join("gt_original.json"), gt, "original", &file_name)?;
         }
         if let Some(gt) = &self.gt_upright {
-            crate::coco::write(&dir.join("gt_upright.json"), gt, self, "upright")?;
+            crate::coco::write(&dir.join("gt_upright.json"), gt, "upright", &file_name)?;
         }
         Ok(())
     }
@@ -451,7 +382,7 @@ impl Session {
         let hp = dir.join("session.json");
         let text = ardet_core::limits::read_text_file(&hp, ardet_core::limits::MAX_TEXT_FILE_BYTES)
             .map_err(io_err(&hp))?;
-        let root: Value = serde_json::from_str(&text).map_err(|e| SynthError::Format {
+        let root: Value = serde_json::from_str(&text).map_err(|e| SessionError::Format {
             path: hp.clone(),
             line: e.line(),
             field: String::new(),
@@ -464,7 +395,7 @@ impl Session {
         }
         let version = c.u64(c.get(&root, "", "version")?, "version")?;
         if version != FORMAT_VERSION {
-            return Err(SynthError::Version {
+            return Err(SessionError::Version {
                 path: hp.clone(),
                 found: version,
                 supported: FORMAT_VERSION,
@@ -511,7 +442,7 @@ impl Session {
         let mut line = String::new();
         let mut line_no = 0;
         while ardet_core::limits::read_line_limited(&mut reader, &mut line).map_err(|e| {
-            SynthError::Format {
+            SessionError::Format {
                 path: fp.clone(),
                 line: line_no + 1,
                 field: String::new(),
@@ -553,7 +484,7 @@ impl Session {
         }
         let n_frames = c.u64(c.get(&root, "", "n_frames")?, "n_frames")?;
         if n_frames != frames.len() as u64 {
-            return Err(SynthError::Format {
+            return Err(SessionError::Format {
                 path: fp,
                 line: frames.len(),
                 field: "n_frames".into(),
@@ -584,9 +515,9 @@ impl Session {
     }
 }
 
-fn with_path(e: SynthError, path: &Path, line: usize) -> SynthError {
+fn with_path(e: SessionError, path: &Path, line: usize) -> SessionError {
     match e {
-        SynthError::Format { field, reason, .. } => SynthError::Format {
+        SessionError::Format { field, reason, .. } => SessionError::Format {
             path: path.to_path_buf(),
             line,
             field,
@@ -596,259 +527,7 @@ fn with_path(e: SynthError, path: &Path, line: usize) -> SynthError {
     }
 }
 
-/// Encodes an RGB8 image as PNG (deterministic bytes).
-pub fn write_png(path: &Path, img: &RgbImage) -> Result<()> {
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).map_err(io_err(parent))?;
-    }
-    let buf =
-        image::RgbImage::from_raw(img.width, img.height, img.data.clone()).ok_or_else(|| {
-            SynthError::Image {
-                path: path.to_path_buf(),
-                reason: "buffer size does not match width x height".into(),
-            }
-        })?;
-    buf.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| SynthError::Image {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })
-}
-
-/// Encodes an RGB8 image as PNG with the strongest compression (slower; for overlays and
-/// figures that are kept).
-pub fn write_png_small(path: &Path, img: &RgbImage) -> Result<()> {
-    use image::ImageEncoder as _;
-    use image::codecs::png::{CompressionType, FilterType, PngEncoder};
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).map_err(io_err(parent))?;
-    }
-    let bad = |reason: String| SynthError::Image {
-        path: path.to_path_buf(),
-        reason,
-    };
-    if img.data.len() != 3 * img.width as usize * img.height as usize {
-        return Err(bad("buffer size does not match width x height".into()));
-    }
-    let file = std::fs::File::create(path).map_err(io_err(path))?;
-    let encoder = PngEncoder::new_with_quality(
-        std::io::BufWriter::new(file),
-        CompressionType::Best,
-        FilterType::Adaptive,
-    );
-    encoder
-        .write_image(
-            &img.data,
-            img.width,
-            img.height,
-            image::ExtendedColorType::Rgb8,
-        )
-        .map_err(|e| bad(e.to_string()))
-}
-
-/// Encodes a depth map as a 16-bit greyscale PNG of millimetres (deterministic bytes): each
-/// value rounded to the nearest millimetre; holes, non-finite and non-positive values, and
-/// depths above 65.535 m (which 16 bits cannot hold) are written as `0`.
-pub fn write_depth_png(path: &Path, depth: &DepthMap) -> Result<()> {
-    if let Some(parent) = path.parent() {
-        std::fs::create_dir_all(parent).map_err(io_err(parent))?;
-    }
-    let (w, h) = (depth.intrinsics.width, depth.intrinsics.height);
-    let mm: Vec<u16> = depth.data_m.iter().map(|&z| depth_to_mm(z)).collect();
-    let buf =
-        image::ImageBuffer::<image::Luma<u16>, Vec<u16>>::from_raw(w, h, mm).ok_or_else(|| {
-            SynthError::Image {
-                path: path.to_path_buf(),
-                reason: format!(
-                    "depth buffer holds {} values, {w}x{h} needs {}",
-                    depth.data_m.len(),
-                    w as usize * h as usize
-                ),
-            }
-        })?;
-    buf.save_with_format(path, image::ImageFormat::Png)
-        .map_err(|e| SynthError::Image {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        })
-}
-
-/// Millimetres of a depth in metres as [`write_depth_png`] stores it (`0` = hole).
-pub fn depth_to_mm(z_m: f32) -> u16 {
-    if !(z_m.is_finite() && z_m > 0.0) {
-        return 0;
-    }
-    let mm = (z_m as f64 * 1000.0).round();
-    if mm > u16::MAX as f64 { 0 } else { mm as u16 }
-}
-
-/// Decodes a depth PNG written by [`write_depth_png`]: `(width, height, metres)`; refuses
-/// anything but 16-bit greyscale.
-pub fn read_depth_png(path: &Path) -> Result<(u32, u32, Vec<f32>)> {
-    use image::ImageDecoder as _;
-    let bad = |reason: String| SynthError::Image {
-        path: path.to_path_buf(),
-        reason,
-    };
-    let file = std::fs::File::open(path).map_err(io_err(path))?;
-    let decoder = image::codecs::png::PngDecoder::new(std::io::BufReader::new(file))
-        .map_err(|e| bad(e.to_string()))?;
-    if decoder.color_type() != image::ColorType::L16 {
-        return Err(bad(format!(
-            "a depth map must be a 16-bit greyscale PNG, this one is {:?}",
-            decoder.color_type()
-        )));
-    }
-    let (w, h) = decoder.dimensions();
-    // Checked from the header, before the decoder allocates (a 20-byte header can declare
-    // 2^31 x 2^31 pixels).
-    ardet_core::limits::check_image_size("depth", u64::from(w), u64::from(h))
-        .map_err(|e| bad(e.to_string()))?;
-    if u64::from(w) * u64::from(h) > ardet_core::limits::MAX_DEPTH_PIXELS {
-        return Err(bad(format!(
-            "{w}x{h}: a depth map has at most {} pixels (ardet_core::limits::MAX_DEPTH_PIXELS)",
-            ardet_core::limits::MAX_DEPTH_PIXELS
-        )));
-    }
-    let img = image::DynamicImage::from_decoder(decoder).map_err(|e| bad(e.to_string()))?;
-    let image::DynamicImage::ImageLuma16(buf) = img else {
-        return Err(bad("a depth map must be a 16-bit greyscale PNG".into()));
-    };
-    Ok((
-        w,
-        h,
-        buf.into_raw()
-            .into_iter()
-            .map(|mm| mm as f32 / 1000.0)
-            .collect(),
-    ))
-}
-
-/// Decodes a PNG or JPEG (recognised by its content, not its extension) into RGB8.
-pub fn read_png(path: &Path) -> Result<RgbImage> {
-    let bad = |e: image::ImageError| SynthError::Image {
-        path: path.to_path_buf(),
-        reason: e.to_string(),
-    };
-    let reader = image::ImageReader::open(path)
-        .map_err(io_err(path))?
-        .with_guessed_format()
-        .map_err(io_err(path))?;
-    // The header's size is checked before anything is decoded (image-rs's own default limit,
-    // 512 MiB per allocation, applies too).
-    let (w, h) = image::ImageReader::open(path)
-        .map_err(io_err(path))?
-        .with_guessed_format()
-        .map_err(io_err(path))?
-        .into_dimensions()
-        .map_err(bad)?;
-    ardet_core::limits::check_image_size("image", u64::from(w), u64::from(h)).map_err(|e| {
-        SynthError::Image {
-            path: path.to_path_buf(),
-            reason: e.to_string(),
-        }
-    })?;
-    let img = reader.decode().map_err(bad)?.to_rgb8();
-    Ok(RgbImage {
-        width: img.width(),
-        height: img.height(),
-        data: img.into_raw(),
-    })
-}
-
-/// Field access with errors naming the file, line and field.
-pub(crate) struct Ctx<'a> {
-    pub(crate) path: &'a Path,
-    pub(crate) line: usize,
-}
-
 impl Ctx<'_> {
-    pub(crate) fn err(&self, field: &str, reason: String) -> SynthError {
-        SynthError::Format {
-            path: self.path.to_path_buf(),
-            line: self.line,
-            field: field.to_owned(),
-            reason,
-        }
-    }
-
-    fn join(prefix: &str, name: &str) -> String {
-        if prefix.is_empty() {
-            name.to_owned()
-        } else {
-            format!("{prefix}.{name}")
-        }
-    }
-
-    pub(crate) fn get<'v>(&self, v: &'v Value, prefix: &str, name: &str) -> Result<&'v Value> {
-        v.get(name)
-            .ok_or_else(|| self.err(&Self::join(prefix, name), "missing field".into()))
-    }
-
-    pub(crate) fn f64(&self, v: &Value, field: &str) -> Result<f64> {
-        let x = v
-            .as_f64()
-            .ok_or_else(|| self.err(field, format!("expected a number, found {}", kind(v))))?;
-        if !x.is_finite() {
-            return Err(self.err(field, format!("not finite ({x})")));
-        }
-        Ok(x)
-    }
-
-    pub(crate) fn u64(&self, v: &Value, field: &str) -> Result<u64> {
-        v.as_u64().ok_or_else(|| {
-            self.err(
-                field,
-                format!("expected a non-negative integer, found {}", kind(v)),
-            )
-        })
-    }
-
-    /// A non-negative integer that must fit in 32 bits (no wrapping `as` cast: issue 16 found
-    /// a `category_id` of 2³² + 62 read as 62).
-    pub(crate) fn u32(&self, v: &Value, field: &str) -> Result<u32> {
-        let x = self.u64(v, field)?;
-        u32::try_from(x).map_err(|_| self.err(field, format!("{x} does not fit in 32 bits")))
-    }
-
-    pub(crate) fn str<'v>(&self, v: &'v Value, field: &str) -> Result<&'v str> {
-        v.as_str()
-            .ok_or_else(|| self.err(field, format!("expected a string, found {}", kind(v))))
-    }
-
-    pub(crate) fn vec_n<const N: usize>(&self, v: &Value, field: &str) -> Result<[f64; N]> {
-        let arr = v.as_array().ok_or_else(|| {
-            self.err(
-                field,
-                format!("expected an array of {N} numbers, found {}", kind(v)),
-            )
-        })?;
-        if arr.len() != N {
-            return Err(self.err(field, format!("expected {N} numbers, found {}", arr.len())));
-        }
-        let mut out = [0.0; N];
-        for (i, x) in arr.iter().enumerate() {
-            out[i] = self.f64(x, &format!("{field}[{i}]"))?;
-        }
-        Ok(out)
-    }
-
-    pub(crate) fn category(&self, v: &Value, field: &str) -> Result<Category> {
-        match v {
-            Value::String(s) => s
-                .parse::<Category>()
-                .map_err(|e| self.err(field, e.to_string())),
-            Value::Number(_) => {
-                let id = self.u32(v, field)?;
-                Category::try_from_coco_id(id).map_err(|e| self.err(field, e.to_string()))
-            }
-            _ => Err(self.err(
-                field,
-                format!("expected a category name or id, found {}", kind(v)),
-            )),
-        }
-    }
-
     pub(crate) fn intrinsics(&self, v: &Value, field: &str) -> Result<Intrinsics> {
         let g = |n: &str| self.get(v, field, n);
         let k = Intrinsics {
@@ -902,8 +581,10 @@ impl Ctx<'_> {
     fn depth_map(&self, dir: &Path, rel: &str, k: Intrinsics) -> Result<DepthMap> {
         let p = dir.join(rel);
         let (w, h, data_m) = read_depth_png(&p).map_err(|e| match e {
-            SynthError::Image { reason, .. } => self.err("depth.path", format!("{rel}: {reason}")),
-            SynthError::Io { source, .. } => self.err("depth.path", format!("{rel}: {source}")),
+            SessionError::Image { reason, .. } => {
+                self.err("depth.path", format!("{rel}: {reason}"))
+            }
+            SessionError::Io { source, .. } => self.err("depth.path", format!("{rel}: {source}")),
             other => other,
         })?;
         if w != k.width {
@@ -1025,331 +706,5 @@ impl Ctx<'_> {
             depth: None,
             truth,
         })
-    }
-}
-
-fn kind(v: &Value) -> &'static str {
-    match v {
-        Value::Null => "null",
-        Value::Bool(_) => "a boolean",
-        Value::Number(_) => "a number",
-        Value::String(_) => "a string",
-        Value::Array(_) => "an array",
-        Value::Object(_) => "an object",
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use crate::generate::{FurnitureSource, SynthConfig, generate_session};
-
-    fn small() -> Session {
-        let mut c = SynthConfig {
-            furniture: FurnitureSource::Builtin,
-            ..SynthConfig::default()
-        };
-        c.trajectory.frames = [3, 3];
-        c.render.width = 64;
-        c.render.height = 48;
-        c.render.images = true;
-        generate_session(1, &c).unwrap()
-    }
-
-    #[test]
-    fn write_then_read_round_trips() {
-        let s = small();
-        let tmp = tempfile::tempdir().unwrap();
-        s.write(tmp.path()).unwrap();
-        let back = Session::read(tmp.path(), true).unwrap();
-        assert_eq!(back.intrinsics, s.intrinsics);
-        assert_eq!(back.frames.len(), 3);
-        for (a, b) in back.frames.iter().zip(&s.frames) {
-            assert_eq!(a.image, b.image);
-            assert_eq!(a.points_in_world.len(), b.points_in_world.len());
-            for (p, q) in a.points_in_world.iter().zip(&b.points_in_world) {
-                assert!((p - q).norm() < 1e-12);
-            }
-            assert!(
-                (a.world_from_camera.translation.vector - b.world_from_camera.translation.vector)
-                    .norm()
-                    < 1e-12
-            );
-            assert!(
-                a.world_from_camera
-                    .rotation
-                    .angle_to(&b.world_from_camera.rotation)
-                    < 1e-9
-            );
-            assert_eq!(
-                a.truth.as_ref().map(|t| t.hold),
-                b.truth.as_ref().map(|t| t.hold)
-            );
-        }
-        assert_eq!(back.objects.len(), s.objects.len());
-        let (ga, gb) = (back.gt_upright.unwrap(), s.gt_upright.unwrap());
-        assert_eq!(ga.len(), gb.len());
-        for (a, b) in ga.iter().zip(&gb) {
-            assert_eq!(a.instances, b.instances);
-            assert_eq!((a.width, a.height), (b.width, b.height));
-        }
-    }
-
-    fn broken(edit: impl Fn(&Path)) -> String {
-        let tmp = tempfile::tempdir().unwrap();
-        small().write(tmp.path()).unwrap();
-        edit(tmp.path());
-        Session::read(tmp.path(), false).unwrap_err().to_string()
-    }
-
-    fn edit_line(dir: &Path, line: usize, f: impl Fn(&str) -> String) {
-        let p = dir.join("frames.jsonl");
-        let text = std::fs::read_to_string(&p).unwrap();
-        let lines: Vec<String> = text
-            .lines()
-            .enumerate()
-            .map(|(i, l)| if i + 1 == line { f(l) } else { l.to_owned() })
-            .collect();
-        std::fs::write(&p, lines.join("\n") + "\n").unwrap();
-    }
-
-    #[test]
-    fn bad_files_are_rejected_naming_file_line_and_field() {
-        let e = broken(|d| edit_line(d, 2, |l| l[..l.len() / 2].to_owned()));
-        assert!(
-            e.contains("frames.jsonl:2") && e.contains("truncated"),
-            "{e}"
-        );
-        let e = broken(|d| {
-            edit_line(d, 3, |l| {
-                l.replacen("\"timestamp_s\":2.0", "\"timestamp_s\":NaN", 1)
-            })
-        });
-        assert!(e.contains("frames.jsonl:3"), "{e}");
-        let e = broken(|d| edit_line(d, 1, |l| l.replacen("\"timestamp_s\":0.0,", "", 1)));
-        assert!(
-            e.contains("frames.jsonl:1") && e.contains("timestamp_s") && e.contains("missing"),
-            "{e}"
-        );
-        let e = broken(|d| {
-            edit_line(d, 2, |l| {
-                l.replacen("\"translation_m\":[", "\"translation_m\":[null,", 1)
-            })
-        });
-        assert!(
-            e.contains("frames.jsonl:2") && e.contains("translation_m"),
-            "{e}"
-        );
-        let e = broken(|d| {
-            let p = d.join("session.json");
-            let t = std::fs::read_to_string(&p)
-                .unwrap()
-                .replace("\"version\": 1", "\"version\": 2");
-            std::fs::write(&p, t).unwrap();
-        });
-        assert!(e.contains("session.json") && e.contains("version 2"), "{e}");
-        let e = broken(|d| {
-            let p = d.join("frames.jsonl");
-            let t = std::fs::read_to_string(&p).unwrap();
-            let keep: Vec<&str> = t.lines().take(2).collect();
-            std::fs::write(&p, keep.join("\n") + "\n").unwrap();
-        });
-        assert!(e.contains("n_frames"), "{e}");
-        let e = broken(|d| std::fs::remove_file(d.join("session.json")).unwrap());
-        assert!(e.contains("session.json"), "{e}");
-    }
-
-    fn with_depth(mut s: Session) -> Session {
-        let k = Intrinsics::new(8.0, 8.0, 8.0, 6.0, 16, 12).unwrap();
-        let mut data_m: Vec<f32> = (0..16 * 12).map(|i| 0.3 + i as f32 * 0.0437).collect();
-        data_m[0] = 0.0; // hole
-        data_m[1] = f32::NAN; // hole
-        data_m[2] = 70.0; // beyond 65.535 m: written as a hole
-        data_m[3] = 65.535; // the largest value that fits
-        data_m[4] = 0.0004; // rounds to 0 mm: a hole
-        s.frames[0].depth = Some(DepthMap {
-            intrinsics: k,
-            data_m,
-        });
-        s.dataset = Some("test".into());
-        s
-    }
-
-    #[test]
-    fn depth_maps_round_trip_to_the_millimetre() {
-        let s = with_depth(small());
-        let tmp = tempfile::tempdir().unwrap();
-        s.write(tmp.path()).unwrap();
-        let line = std::fs::read_to_string(tmp.path().join("frames.jsonl")).unwrap();
-        assert!(line.contains(r#""depth":{"intrinsics":{"#), "{line}");
-        assert!(tmp.path().join("depth/000000.png").exists());
-        let back = Session::read(tmp.path(), false).unwrap();
-        assert_eq!(back.dataset.as_deref(), Some("test"));
-        let (a, b) = (
-            back.frames[0].depth.as_ref().unwrap(),
-            s.frames[0].depth.as_ref().unwrap(),
-        );
-        assert_eq!(a.intrinsics, b.intrinsics);
-        assert_eq!(
-            back.frames[0].depth_path.as_deref(),
-            Some("depth/000000.png")
-        );
-        assert_eq!(&a.data_m[..5], &[0.0, 0.0, 0.0, 65.535, 0.0]);
-        for (x, y) in a.data_m.iter().zip(&b.data_m).skip(5) {
-            assert!((x - y).abs() <= 0.0005 + 1e-6, "{x} vs {y}");
-        }
-        assert!(back.frames[1].depth.is_none() && back.frames[1].depth_path.is_none());
-        let f = back.frames[0].ar_frame(&back.intrinsics).unwrap();
-        assert_eq!(f.depth.unwrap().width(), 16);
-        // Deterministic bytes.
-        let tmp2 = tempfile::tempdir().unwrap();
-        s.write(tmp2.path()).unwrap();
-        for name in ["depth/000000.png", "frames.jsonl", "session.json"] {
-            assert_eq!(
-                std::fs::read(tmp.path().join(name)).unwrap(),
-                std::fs::read(tmp2.path().join(name)).unwrap(),
-                "{name}"
-            );
-        }
-    }
-
-    #[test]
-    fn a_depth_png_of_the_wrong_size_or_type_is_rejected() {
-        let tmp = tempfile::tempdir().unwrap();
-        with_depth(small()).write(tmp.path()).unwrap();
-        let p = tmp.path().join("depth/000000.png");
-        let k = Intrinsics::new(8.0, 8.0, 8.0, 6.0, 15, 12).unwrap();
-        write_depth_png(
-            &p,
-            &DepthMap {
-                intrinsics: k,
-                data_m: vec![1.0; 15 * 12],
-            },
-        )
-        .unwrap();
-        let e = Session::read(tmp.path(), false).unwrap_err().to_string();
-        assert!(
-            e.contains("frames.jsonl:1")
-                && e.contains("depth.intrinsics.width")
-                && e.contains("15"),
-            "{e}"
-        );
-        let k = Intrinsics::new(8.0, 8.0, 8.0, 6.0, 16, 11).unwrap();
-        write_depth_png(
-            &p,
-            &DepthMap {
-                intrinsics: k,
-                data_m: vec![1.0; 16 * 11],
-            },
-        )
-        .unwrap();
-        let e = Session::read(tmp.path(), false).unwrap_err().to_string();
-        assert!(
-            e.contains("frames.jsonl:1") && e.contains("depth.intrinsics.height"),
-            "{e}"
-        );
-        write_png(
-            &p,
-            &RgbImage {
-                width: 16,
-                height: 12,
-                data: vec![0; 3 * 16 * 12],
-            },
-        )
-        .unwrap();
-        let e = Session::read(tmp.path(), false).unwrap_err().to_string();
-        assert!(
-            e.contains("frames.jsonl:1") && e.contains("depth.path") && e.contains("16-bit"),
-            "{e}"
-        );
-        std::fs::remove_file(&p).unwrap();
-        let e = Session::read(tmp.path(), false).unwrap_err().to_string();
-        assert!(
-            e.contains("frames.jsonl:1") && e.contains("depth.path"),
-            "{e}"
-        );
-    }
-
-    #[test]
-    fn paths_outside_the_session_folder_are_rejected() {
-        for bad in [
-            "../x.png",
-            "images/../../x.png",
-            "/etc/x.png",
-            "C:/x.png",
-            "",
-        ] {
-            let e = broken(|d| {
-                edit_line(d, 2, |l| {
-                    l.replacen("\"images/000001.png\"", &format!("{bad:?}"), 1)
-                })
-            });
-            assert!(
-                e.contains("frames.jsonl:2") && e.contains("image"),
-                "{bad}: {e}"
-            );
-        }
-        let e = broken(|d| {
-            write_depth_png(
-                &d.join("depth/000000.png"),
-                &DepthMap {
-                    intrinsics: Intrinsics::new(8.0, 8.0, 8.0, 6.0, 16, 12).unwrap(),
-                    data_m: vec![1.0; 16 * 12],
-                },
-            )
-            .unwrap();
-            edit_line(d, 1, |l| {
-                l.replacen(
-                    "\"image\":",
-                    r#""depth":{"path":"../depth/000000.png","intrinsics":{"fx":8.0,"fy":8.0,"cx":8.0,"cy":6.0,"width":16,"height":12}},"image":"#,
-                    1,
-                )
-            })
-        });
-        assert!(
-            e.contains("frames.jsonl:1") && e.contains("depth.path") && e.contains(".."),
-            "{e}"
-        );
-        // The writer refuses them too.
-        let mut s = small();
-        s.frames[1].image_path = Some("../escape.png".into());
-        let tmp = tempfile::tempdir().unwrap();
-        let e = s.write(tmp.path()).unwrap_err().to_string();
-        assert!(e.contains("frames.jsonl:2") && e.contains("image"), "{e}");
-        assert!(!tmp.path().parent().unwrap().join("escape.png").exists());
-    }
-
-    #[test]
-    fn files_without_depth_or_dataset_still_read() {
-        let tmp = tempfile::tempdir().unwrap();
-        small().write(tmp.path()).unwrap();
-        let text = std::fs::read_to_string(tmp.path().join("frames.jsonl")).unwrap();
-        assert!(!text.contains("depth"));
-        assert!(
-            !std::fs::read_to_string(tmp.path().join("session.json"))
-                .unwrap()
-                .contains("dataset")
-        );
-        // An explicit null is "no depth" too.
-        edit_line(tmp.path(), 2, |l| {
-            l.replacen("\"image\":", "\"depth\":null,\"image\":", 1)
-        });
-        let s = Session::read(tmp.path(), true).unwrap();
-        assert!(s.dataset.is_none());
-        assert!(
-            s.frames
-                .iter()
-                .all(|f| f.depth.is_none() && f.depth_path.is_none())
-        );
-        assert!(s.frames.iter().all(|f| f.image.is_some()));
-    }
-
-    #[test]
-    fn nan_is_refused_by_the_writer() {
-        let mut s = small();
-        s.frames[1].points_in_world[0].y = f64::NAN;
-        let tmp = tempfile::tempdir().unwrap();
-        let e = s.write(tmp.path()).unwrap_err().to_string();
-        assert!(e.contains("points_in_world[0]") && e.contains(":2:"), "{e}");
     }
 }

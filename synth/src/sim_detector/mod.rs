@@ -117,7 +117,7 @@
 //!
 //! ```
 //! use ardet_core::{BBox, Category};
-//! use ardet_synth::GtInstance;
+//! use ardet_session::GtInstance;
 //! use ardet_synth::sim_detector::{SimDetector, SimDetectorParams, SimFrameInput};
 //!
 //! let chair = GtInstance {
@@ -150,6 +150,7 @@
 mod error;
 mod params;
 mod rng;
+mod session;
 #[cfg(test)]
 mod tests;
 
@@ -158,7 +159,7 @@ use std::f64::consts::{FRAC_PI_2, PI, TAU};
 
 use ardet_core::{BBox, Category, Detection};
 
-use crate::gt::GtInstance;
+use ardet_session::GtInstance;
 use rng::{Purpose, Stream, background_subject, object_subject};
 
 pub use error::SimDetectorError;
@@ -166,6 +167,7 @@ pub use params::{
     BoxParams, ConfuserEntry, ConfusionParams, FalsePositiveParams, RecallParams, RollParams,
     SHIPPED_TOML, ScoreParams, SimDetectorParams, ViewParams,
 };
+pub use session::{SessionSimDetector, record_session, record_view};
 
 /// What the simulated detector perceives in one frame.
 #[derive(Debug, Clone, Copy)]

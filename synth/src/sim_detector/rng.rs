@@ -15,12 +15,7 @@ pub(crate) const NO_FRAME: u64 = u64::MAX;
 /// Subjects above this value are background false-positive slots, not objects.
 const BACKGROUND_SUBJECT: u64 = 1 << 32;
 
-/// SplitMix64's output function: a bijective 64-bit mixer.
-pub(crate) fn mix64(mut z: u64) -> u64 {
-    z = (z ^ (z >> 30)).wrapping_mul(0xBF58_476D_1CE4_E5B9);
-    z = (z ^ (z >> 27)).wrapping_mul(0x94D0_49BB_1331_11EB);
-    z ^ (z >> 31)
-}
+pub(crate) use ardet_core::hash::mix64;
 
 /// What a stream is used for; part of its key, so that independent decisions use independent
 /// draws and changing one parameter never shifts another decision's random numbers.

@@ -3,13 +3,13 @@
 use std::io::Write;
 use std::path::{Path, PathBuf};
 
-use crate::output::StagedDir;
+use ardet_experiment::output::StagedDir;
 
 use anyhow::{Context, Result};
 use ardet_core::{ArFrame, BBox, Category, Gravity, ImageView, Intrinsics, Orientation, Pipeline};
 use ardet_detect::{OnnxDetector, OutputLayout};
-use ardet_synth::overlay::{category_colour, draw_label, draw_rect};
-use ardet_synth::session::RgbImage;
+use ardet_session::RgbImage;
+use ardet_session::draw::{category_colour, draw_label, draw_rect};
 use nalgebra::{Isometry3, Vector3};
 
 /// Options of `ardet detect`.

@@ -3,7 +3,7 @@
 
 use std::path::PathBuf;
 
-use crate::output::StagedDir;
+use ardet_experiment::output::StagedDir;
 
 use anyhow::Context;
 use ardet_realdata::import::{ImportOptions, ImportedSession, PointsChoice, import};

@@ -5,6 +5,7 @@ pub mod categories;
 pub mod detect;
 pub mod eval;
 pub mod import;
+pub mod merge;
 pub mod replay;
 pub mod study;
 pub mod sweep;
@@ -32,4 +33,26 @@ pub fn parse_sessions(s: &str) -> Result<usize, String> {
         ));
     }
     Ok(n)
+}
+
+/// Swaps the staged output into place and says what was written (paths under `--out`).
+pub fn commit_and_report(
+    staged: ardet_experiment::output::StagedDir,
+    command: &str,
+    wrote: &[std::path::PathBuf],
+) -> anyhow::Result<()> {
+    let names: Vec<String> = wrote
+        .iter()
+        .map(|p| {
+            staged
+                .final_name(&staged.path().join(p))
+                .display()
+                .to_string()
+        })
+        .collect();
+    staged.commit(command)?;
+    if !names.is_empty() {
+        eprintln!("wrote {}", names.join(", "));
+    }
+    Ok(())
 }

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use anyhow::{Context, Result, bail};
 use ardet_realdata::study::{self, StudyConfig, StudyGeometry};
 
-use crate::output::StagedDir;
+use ardet_experiment::output::StagedDir;
 use ardet_scale::ScaleDb;
 
 /// Options of `ardet study`.

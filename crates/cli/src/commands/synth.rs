@@ -5,13 +5,14 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use ardet_session::Session;
+use ardet_session::image::write_png_small;
 use ardet_synth::depth::DepthConfig;
 use ardet_synth::generate::{FurnitureSource, SynthConfig, generate_session_with, room_seed};
-use ardet_synth::session::{Session, write_png_small};
 use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
-use crate::output::StagedDir;
+use ardet_experiment::output::StagedDir;
 
 /// Arguments of `ardet synth`.
 #[derive(Debug, clap::Args)]
@@ -239,11 +240,7 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
                     .write(&dir)
                     .with_context(|| format!("writing {}", dir.display()))?;
                 if a.detections {
-                    let setup = crate::ablation::AblationSetup::new(
-                        crate::ablation::DetectorChoice::Sim(Box::default()),
-                        ardet_scale::ScaleDb::shipped(),
-                    );
-                    crate::ablation::record_session(&setup, &session, i)?
+                    ardet_synth::sim_detector::record_session(&Default::default(), &session, i)?
                         .write(&dir)
                         .with_context(|| format!("writing {}", dir.display()))?;
                 }
@@ -335,7 +332,7 @@ fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
                     roll,
                     ardet_orient::Canvas::Expand,
                 )?;
-                ardet_synth::overlay::warp(
+                ardet_session::draw::warp(
                     img,
                     &up.original_from_upright,
                     up.intrinsics.width,
@@ -343,7 +340,7 @@ fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
                 )
             }
         };
-        ardet_synth::overlay::draw_instances(&mut canvas, &fgt.instances);
+        ardet_session::draw::draw_instances(&mut canvas, &fgt.instances);
         let name = match a.view {
             View::Original => format!("{:06}_original.png", frame.index),
             View::Upright => format!("{:06}_upright.png", frame.index),

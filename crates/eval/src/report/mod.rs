@@ -4,7 +4,7 @@
 //! `p_map` for true versus false positives).
 //!
 //! The harness builds one [`ReportRow`] per configuration from its [`CocoEval`] (scored in the
-//! row's own image [`Frame`], as the paper does) and the per-detection factors, then calls
+//! row's own image, a [`View`], as the paper does) and the per-detection factors, then calls
 //! [`Report::write`].
 //!
 //! Choices (DESIGN.md is silent on the report's format):
@@ -34,25 +34,7 @@ pub use paper::{PAPER_ROWS, PaperRow, paper_rows};
 use plot::{Axes, BLACK, Canvas, DARK, PALETTE};
 pub use scatter::{SCATTER_PANEL_SIZE, ScatterPanel, ScatterSeries, write_log_scatter};
 
-/// The image frame a configuration is scored in.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Frame {
-    /// The camera's original image (rows without orientation correction).
-    Original,
-    /// The gravity-aligned virtual upright image (rows with OC).
-    Upright,
-}
-
-impl Frame {
-    /// `"original"` or `"upright"`.
-    pub fn as_str(self) -> &'static str {
-        match self {
-            Frame::Original => "original",
-            Frame::Upright => "upright",
-        }
-    }
-}
+pub use ardet_core::View;
 
 /// The paper's factors of one scored detection, and whether COCO matching (IoU .5) made it a
 /// true positive.
@@ -72,7 +54,7 @@ pub struct ReportRow {
     /// Configuration name, e.g. `SF+OC+SSD` (matched against the paper's rows).
     pub name: String,
     /// The frame it was scored in.
-    pub frame: Frame,
+    pub frame: View,
     /// The 12 COCO numbers (fractions, `-1` undefined).
     pub summary: CocoSummary,
     /// Category-mean precision–recall curve at IoU .5.
@@ -83,7 +65,7 @@ pub struct ReportRow {
 
 impl ReportRow {
     /// A row from an evaluation (summary and PR curve at IoU .5), without samples.
-    pub fn from_eval(name: impl Into<String>, frame: Frame, eval: &CocoEval) -> Self {
+    pub fn from_eval(name: impl Into<String>, frame: View, eval: &CocoEval) -> Self {
         ReportRow {
             name: name.into(),
             frame,
@@ -345,7 +327,7 @@ impl Report {
         #[derive(Serialize)]
         struct Row<'a> {
             name: &'a str,
-            frame: Frame,
+            frame: View,
             summary: CocoSummary,
             pr_iou50: &'a PrCurve,
             hist_p_scale: Hist,

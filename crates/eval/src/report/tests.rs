@@ -42,13 +42,13 @@ fn rows() -> Result<Vec<ReportRow>> {
         ],
     };
     let names = [
-        ("SSD", Frame::Original),
-        ("OC+SSD", Frame::Upright),
-        ("SF+OC+SSD", Frame::Upright),
-        ("OSM+OC+SSD", Frame::Upright),
-        ("ALL", Frame::Upright),
-        ("SF+SSD", Frame::Original),
-        ("OSM+SSD", Frame::Original),
+        ("SSD", View::Original),
+        ("OC+SSD", View::Upright),
+        ("SF+OC+SSD", View::Upright),
+        ("OSM+OC+SSD", View::Upright),
+        ("ALL", View::Upright),
+        ("SF+SSD", View::Original),
+        ("OSM+SSD", View::Original),
     ];
     let mut out = Vec::new();
     for (i, (name, frame)) in names.iter().enumerate() {
