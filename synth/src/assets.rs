@@ -1,6 +1,6 @@
 //! The textured asset library (`../shared/assets`, or any folder of the same layout): metric
 //! textured OBJ models of COCO categories with their licences and attribution, and floor and
-//! wall textures. [`crate::layout`] builds typed rooms from it.
+//! wall textures. the typed-room layout (`layout`) builds typed rooms from it.
 //!
 //! Layout of a library folder:
 //! - `index.json` (optional): every model's category, `obj` path, licence, attribution,

@@ -31,7 +31,7 @@
 //!   triangulated depth (ARCore's depth from motion, whose error grows as `z²/baseline`). The
 //!   noisy value is clamped to at least 1 mm, so noise never turns a pixel into a hole.
 //! - **Quantisation.** Values are rounded to whole millimetres, as ARCore's `DEPTH16` images
-//!   deliver them and as [`crate::session`] stores them (16-bit PNG), so a map written and
+//!   deliver them and as `ardet_session` stores them (16-bit PNG), so a map written and
 //!   read back equals the one in memory.
 //!
 //! Noise and dropouts are a pure function of (session seed, frame index, pixel): each frame

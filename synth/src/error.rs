@@ -88,6 +88,14 @@ pub enum SynthError {
     /// An error from `ardet-core` (invalid intrinsics, box, pose).
     #[error(transparent)]
     Core(#[from] ardet_core::Error),
+    /// Generating or writing one room of a data set failed.
+    #[error("room {index}: {source}")]
+    Room {
+        /// The room's index in its data set.
+        index: usize,
+        /// What failed.
+        source: Box<SynthError>,
+    },
     /// The simulated detector's parameters are invalid.
     #[error(transparent)]
     SimDetector(#[from] crate::sim_detector::SimDetectorError),

@@ -30,7 +30,7 @@ pub enum FurnitureSource {
     /// An OBJ folder loaded through tobj (with a `manifest.toml`, or categories from names).
     Dir(PathBuf),
     /// A textured asset library folder ([`crate::assets`], e.g. `../shared/assets`): typed
-    /// rooms ([`crate::layout`]) with textured objects, floors and walls.
+    /// rooms (`layout`, [`crate::room::RoomType`]) with textured objects, floors and walls.
     Assets(PathBuf),
 }
 
@@ -164,6 +164,74 @@ pub fn generate_sessions(
         .into_par_iter()
         .map(|i| generate_session_with(room_seed(seed, i), config, &library))
         .collect()
+}
+
+/// What [`write_rooms`] wrote.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct WriteSummary {
+    /// Frames over all rooms.
+    pub frames: usize,
+    /// Ground-truth instances of the original view over all rooms.
+    pub instances: usize,
+}
+
+/// Generates rooms `0..n_rooms` of the data set of `seed` and writes each as the session
+/// folder `out/room_NN` (in parallel on the current rayon pool; the bytes do not depend on
+/// the thread count), with the simulated detector's `detections.jsonl` when `detections`,
+/// and `out/ATTRIBUTION.txt` when the furniture comes from a textured asset library (renders
+/// made from it must credit it). `on_room` is called once per room written (progress).
+pub fn write_rooms(
+    n_rooms: usize,
+    seed: u64,
+    config: &SynthConfig,
+    out: &std::path::Path,
+    detections: bool,
+    on_room: &(dyn Fn() + Sync),
+) -> Result<WriteSummary> {
+    let library = config.furniture.load()?;
+    let per_room: Vec<Result<(usize, usize)>> = (0..n_rooms)
+        .into_par_iter()
+        .map(|i| {
+            let room = |source: crate::SynthError| crate::SynthError::Room {
+                index: i,
+                source: Box::new(source),
+            };
+            let session =
+                generate_session_with(room_seed(seed, i), config, &library).map_err(room)?;
+            let dir = out.join(format!("room_{i:02}"));
+            session.write(&dir).map_err(|e| room(e.into()))?;
+            if detections {
+                crate::sim_detector::record_session(&Default::default(), &session, i)
+                    .and_then(|r| Ok(r.write(&dir)?))
+                    .map_err(room)?;
+            }
+            on_room();
+            let n_gt = session
+                .gt_original
+                .as_ref()
+                .map_or(0, |g| g.iter().map(|f| f.instances.len()).sum());
+            Ok((session.frames.len(), n_gt))
+        })
+        .collect();
+    let mut summary = WriteSummary::default();
+    for r in per_room {
+        let (f, n) = r?;
+        summary.frames += f;
+        summary.instances += n;
+    }
+    if let Some(assets) = &library.assets {
+        let path = out.join("ATTRIBUTION.txt");
+        let text = format!(
+            "The renders in these sessions use models and textures of {}:\n{}\n",
+            match &config.furniture {
+                FurnitureSource::Assets(dir) => dir.display().to_string(),
+                _ => String::new(),
+            },
+            assets.attributions().join("\n")
+        );
+        std::fs::write(&path, text).map_err(crate::error::io_err(&path))?;
+    }
+    Ok(summary)
 }
 
 /// Generates one session with an already loaded library.

@@ -52,7 +52,7 @@ use crate::material::Material;
 use crate::rng::SynthRng;
 use crate::room::{PlanItem, Planner, Room, RoomConfig, sample_size};
 
-/// The kind of room built from an asset library (see the [module docs](self)).
+/// The kind of room built from an asset library (see the `layout` module of `ardet-synth`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RoomType {
@@ -588,7 +588,7 @@ impl<'a> Builder<'a> {
 
 const TABLEWARE: &[&str] = &["cup", "bowl", "bottle", "vase"];
 
-/// A typed room of the given type (see the [module docs](self)).
+/// A typed room of the given type (see the `layout` module of `ardet-synth`).
 pub fn generate_typed(
     seed: u64,
     kind: RoomType,

@@ -16,13 +16,13 @@
 //!    optionally ([`generate::SynthConfig::depth`]) a phone-like metric depth map per frame
 //!    ([`depth`]: ARCore Depth API / LiDAR resolution, range, distance-dependent noise,
 //!    holes at depth edges and random dropouts), sampled from the same z-buffer;
-//! 5. ground truth ([`groundtruth`], [`GtInstance`], [`coco`]) for the original view and for
+//! 5. ground truth ([`groundtruth`], [`GtInstance`]) for the original view and for
 //!    the true upright virtual view of `ardet-orient`;
-//! 6. the session format ([`session`]) shared with real recordings.
+//! 6. written in the session format of `ardet-session`, shared with real recordings.
 //!
 //! With a textured asset library ([`assets`]: `../shared/assets`, metric textured OBJ models
 //! of 21 COCO categories with licences and attribution, floor and wall textures; loaded by
-//! [`obj_textured`]), rooms are typed rooms ([`layout`]: living room, bedroom, kitchen,
+//! `obj_textured`), rooms are typed rooms (`layout`: [`room::RoomType`], living room, bedroom, kitchen,
 //! dining room, bathroom, office) of textured objects with textured floors and walls
 //! ([`generate::FurnitureSource::Assets`], `ardet synth --assets DIR`).
 //!
@@ -33,8 +33,8 @@
 //! Where DESIGN.md is silent, the choices are documented on the items: the hold-mode ↔ roll
 //! mapping ([`trajectory`]), upright GT restricted to pixels the original camera saw
 //! ([`raster::Renderer::render_within`]), `visible_fraction` excluding truncation
-//! ([`groundtruth::instances`]), COCO image id = frame index ([`coco`]), pose serialisation as
-//! quaternion + translation ([`session`]).
+//! ([`groundtruth::instances`]), COCO image id = frame index and pose serialisation as
+//! quaternion + translation (`ardet_session::coco`, `ardet_session::session`).
 //!
 //! ```
 //! use ardet_synth::generate::{FurnitureSource, SynthConfig, generate_session};
@@ -57,10 +57,10 @@ pub mod error;
 pub mod furniture;
 pub mod generate;
 pub mod groundtruth;
-pub mod layout;
-pub mod material;
+mod layout;
+mod material;
 pub mod mesh;
-pub mod obj_textured;
+mod obj_textured;
 pub mod raster;
 pub mod render;
 pub mod rng;
@@ -73,5 +73,3 @@ pub mod vio;
 
 pub use ardet_session::GtInstance;
 pub use error::{Result, SynthError};
-// Code of this crate still says `crate::session::…`.
-use ardet_session as session;

@@ -7,6 +7,7 @@ use nalgebra::{Point3, Vector3};
 use serde::{Deserialize, Serialize};
 
 use crate::error::{Result, SynthError};
+pub use crate::material::{Material, Texture};
 
 /// An indexed triangle mesh in an object frame (metres, +Y up; see [`Mesh::normalised`]).
 ///
@@ -25,7 +26,7 @@ pub struct Mesh {
     /// Per-triangle index into `materials`; empty, or as long as `triangles`.
     pub triangle_materials: Vec<u32>,
     /// The materials `triangle_materials` refers to.
-    pub materials: Vec<crate::material::Material>,
+    pub materials: Vec<Material>,
 }
 
 /// Which axis of an OBJ file points up.
@@ -494,7 +495,6 @@ mod tests {
 
     #[test]
     fn append_scale_ground_and_rotate_keep_uvs_and_materials_consistent() {
-        use crate::material::Material;
         let mut plain = Mesh::default();
         plain.add_box([0.0, 0.0, 0.0], [1.0, 1.0, 1.0]);
         let mut textured = Mesh::default();

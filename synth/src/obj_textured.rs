@@ -162,7 +162,7 @@ fn resolves_inside(folder: &Path, path: &Path) -> std::result::Result<(), String
 }
 
 impl Mesh {
-    /// Loads a textured OBJ with its MTL and textures (see the [module docs](self)), converts
+    /// Loads a textured OBJ with its MTL and textures (see the `obj_textured` module of `ardet-synth`), converts
     /// it to metres and +Y up as `import` says and grounds it. An OBJ without `mtllib` loads
     /// as a plain mesh would (no UVs, no materials) unless it has `vt` lines.
     ///

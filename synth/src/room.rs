@@ -2,7 +2,7 @@
 //! and settled by rapier3d; small objects on tables and counters.
 //!
 //! With a textured asset library ([`crate::furniture::FurnitureLibrary::assets`]), rooms are
-//! typed rooms instead ([`crate::layout`]): the same planner and physics, furniture arranged
+//! typed rooms instead (`layout`, [`crate::room::RoomType`]): the same planner and physics, furniture arranged
 //! by room type, textured floor and walls ([`Room::surface_materials`]). Without one (the
 //! default) generation is exactly what it always was.
 //!
@@ -21,7 +21,7 @@ use rapier3d::pipeline::PhysicsWorld;
 
 use crate::error::{Result, SynthError, config_err};
 use crate::furniture::{FurnitureLibrary, FurnitureModel, Placement};
-use crate::layout::RoomType;
+pub use crate::layout::RoomType;
 use crate::material::Material;
 use crate::mesh::Mesh;
 use crate::rng::SynthRng;
@@ -297,7 +297,7 @@ impl Room {
     /// Generates a furnished room from a seed.
     ///
     /// With an asset library ([`FurnitureLibrary::assets`]) the room is a typed room
-    /// ([`crate::layout::generate`]); otherwise the generic furnished room below.
+    /// (`layout::generate`); otherwise the generic furnished room below.
     pub fn generate(seed: u64, library: &FurnitureLibrary, config: &RoomConfig) -> Result<Room> {
         config.validate()?;
         if let Some(assets) = &library.assets {

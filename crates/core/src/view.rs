@@ -43,3 +43,15 @@ impl std::fmt::Display for View {
         f.write_str(self.as_str())
     }
 }
+
+impl std::str::FromStr for View {
+    type Err = String;
+
+    /// `original` or `upright`.
+    fn from_str(s: &str) -> Result<View, String> {
+        View::BOTH
+            .into_iter()
+            .find(|v| v.as_str() == s)
+            .ok_or_else(|| format!("expected `original` or `upright`, got {s:?}"))
+    }
+}

@@ -17,7 +17,10 @@
 //!   shared by whole runs and merges, so sharded + merged = unsharded byte for byte;
 //! - [`seeds`]: the spread over independent seeds (mean, 95 % interval, consistent gains);
 //! - [`tide`], [`listing`]: the `--tide` and `--list-detections` breakdowns;
-//! - [`output`]: output folders that appear whole or not at all.
+//! - [`output`]: output folders that appear whole or not at all;
+//! - [`photos`]: the detector on still photos with an optional gravity (`ardet detect`);
+//! - [`replay`]: a JSON-lines stream of detections through the size test and the map, every
+//!   factor printed (`ardet replay`; cross-checked against an independent map).
 //!
 //! Determinism: rows and sessions run in parallel (rayon) and are gathered in a fixed order,
 //! so every byte is the same for any thread count, any sharding, and any order of the shards
@@ -45,6 +48,8 @@ pub mod data;
 pub mod detection_pass;
 pub mod listing;
 pub mod output;
+pub mod photos;
+pub mod replay;
 pub mod rows;
 pub mod run;
 pub mod scoring;

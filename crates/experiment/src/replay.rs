@@ -1,4 +1,4 @@
-//! `ardet replay`: a JSON-lines stream of frames through the scale filter's size test (Eq. 2)
+//! The replay behind `ardet replay`: a JSON-lines stream of frames through the scale filter's size test (Eq. 2)
 //! and the online semantic map (Alg. 1), every factor printed (DESIGN §5.3), so the map can be
 //! checked against an independent implementation.
 //!
@@ -17,53 +17,17 @@
 //! whichever form the input used; every detection's category must be in the scale database,
 //! with or without geometry; `p = p_scale · p_map · p_l` in that order of multiplication.
 
-use std::io::{BufRead, BufWriter, Write};
-use std::path::PathBuf;
+use std::io::{BufRead, Write};
 
 use anyhow::{Context, anyhow, bail};
 use ardet_core::nalgebra::Point3;
 use ardet_core::{Category, Geometry, MapContext, MapObservation};
 use ardet_map::{MapConfig, OnlineSemanticMap};
 use ardet_scale::ScaleDb;
-use serde_json::{Map, Value};
+use serde_json::Value;
 
 /// The penalty of Eq. 2 (DESIGN §5.2 default).
 const P_SCALE_PENALTY: f64 = 0.5;
-
-/// Options of `ardet replay`.
-#[derive(Debug, clap::Args)]
-pub struct Args {
-    /// Scale database (TOML, DESIGN §5.2) replacing the shipped one.
-    #[arg(long, value_name = "FILE")]
-    pub scale_db: Option<PathBuf>,
-    /// JSON-lines input; `-` or nothing reads standard input.
-    #[arg(value_name = "FILE|-")]
-    pub input: Option<PathBuf>,
-}
-
-/// Runs the command: reads the stream, prints one line per detection to stdout.
-pub fn run(args: &Args) -> anyhow::Result<()> {
-    let db = match &args.scale_db {
-        Some(path) => ScaleDb::from_toml_file(path)?,
-        None => ScaleDb::shipped(),
-    };
-    let stdout = std::io::stdout();
-    let out = BufWriter::new(stdout.lock());
-    match args.input.as_deref() {
-        None => replay(std::io::stdin().lock(), out, &db, "<stdin>"),
-        Some(p) if p.as_os_str() == "-" => replay(std::io::stdin().lock(), out, &db, "<stdin>"),
-        Some(path) => {
-            let file = std::fs::File::open(path)
-                .with_context(|| format!("cannot open {}", path.display()))?;
-            replay(
-                std::io::BufReader::new(file),
-                out,
-                &db,
-                &path.display().to_string(),
-            )
-        }
-    }
-}
 
 /// One detection of an input line.
 #[derive(Debug, Clone, Copy)]
@@ -171,109 +135,93 @@ pub fn replay(
     Ok(())
 }
 
-/// Parses one frame line into its camera centre and `detections`.
+/// One input line as written (serde; every key known, `loc`/`size` optional or `null`).
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct FrameLine {
+    camera_center: Vec<f64>,
+    detections: Vec<DetectionLine>,
+}
+
+#[derive(serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+struct DetectionLine {
+    label: Value,
+    p: f64,
+    #[serde(default)]
+    loc: Option<Vec<f64>>,
+    #[serde(default)]
+    size: Option<Vec<f64>>,
+}
+
+/// Exactly `N` numbers (serde has already refused anything but finite numbers).
+fn numbers<const N: usize>(v: &[f64], field: &str) -> anyhow::Result<[f64; N]> {
+    <[f64; N]>::try_from(v).map_err(|_| {
+        anyhow!(
+            "{field}: expected an array of {N} numbers, got {} elements",
+            v.len()
+        )
+    })
+}
+
+/// Parses one frame line into its camera centre and `detections`: serde with the path of the
+/// offending field in every error (`detections[2].loc: invalid length 4, …`), then the
+/// checks serde cannot make (ranges, limits, known labels).
 fn parse_frame(line: &str, detections: &mut Vec<InputDetection>) -> anyhow::Result<Point3<f64>> {
-    let value: Value = serde_json::from_str(line).map_err(|e| anyhow!("malformed JSON: {e}"))?;
-    let obj = object(&value, "frame")?;
-    only_keys(obj, "frame", &["camera_center", "detections"])?;
-    let camera = numbers::<3>(required(obj, "camera_center", "")?, "camera_center")?;
+    // serde_json would read a struct from an array too: a frame is an object.
+    if !line.trim_start().starts_with('{') {
+        bail!("frame: expected a JSON object");
+    }
+    let mut de = serde_json::Deserializer::from_str(line);
+    let frame: FrameLine = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+        let path = e.path().to_string();
+        if path == "." {
+            anyhow!("frame: {}", e.inner())
+        } else {
+            anyhow!("{path}: {}", e.inner())
+        }
+    })?;
+    de.end().map_err(|e| anyhow!("malformed JSON: {e}"))?;
+    let camera = numbers::<3>(&frame.camera_center, "camera_center")?;
     ardet_core::limits::check_point("camera_center", &camera)?;
-    let list = required(obj, "detections", "")?
-        .as_array()
-        .ok_or_else(|| anyhow!("detections: expected an array"))?;
-    if list.len() > ardet_core::limits::MAX_DETECTIONS_PER_FRAME {
+    if frame.detections.len() > ardet_core::limits::MAX_DETECTIONS_PER_FRAME {
         bail!(
             "detections: {} in one frame, at most {} (ardet_core::limits::MAX_DETECTIONS_PER_FRAME)",
-            list.len(),
+            frame.detections.len(),
             ardet_core::limits::MAX_DETECTIONS_PER_FRAME
         );
     }
     detections.clear();
-    for (j, d) in list.iter().enumerate() {
+    for (j, d) in frame.detections.into_iter().enumerate() {
         let field = format!("detections[{j}]");
-        let obj = object(d, &field)?;
-        only_keys(obj, &field, &["label", "p", "loc", "size"])?;
-        let label = label(required(obj, "label", &field)?, &format!("{field}.label"))?;
-        let p_field = format!("{field}.p");
-        let p_l = required(obj, "p", &field)?
-            .as_f64()
-            .ok_or_else(|| anyhow!("{p_field}: expected a number"))?;
-        if !(0.0..=1.0).contains(&p_l) {
-            bail!("{p_field}: must lie in [0, 1] (got {p_l})");
+        let label = label(&d.label, &format!("{field}.label"))?;
+        if !(0.0..=1.0).contains(&d.p) {
+            bail!("{field}.p: must lie in [0, 1] (got {})", d.p);
         }
-        let loc = nullable(obj, "loc")
-            .map(|v| numbers::<3>(v, &format!("{field}.loc")))
+        let loc = d
+            .loc
+            .map(|v| numbers::<3>(&v, &format!("{field}.loc")))
             .transpose()?;
         if let Some(loc) = &loc {
             ardet_core::limits::check_point(&format!("{field}.loc"), loc)?;
         }
-        let size_m = nullable(obj, "size")
-            .map(|v| numbers::<2>(v, &format!("{field}.size")))
+        let size = d
+            .size
+            .map(|v| numbers::<2>(&v, &format!("{field}.size")))
             .transpose()?;
-        if let Some(size) = size_m {
+        if let Some(size) = size {
             if let Some(i) = size.iter().position(|&s| s < 0.0) {
                 bail!("{field}.size[{i}]: must be >= 0 (got {})", size[i]);
             }
         }
         detections.push(InputDetection {
             label,
-            p_l,
+            p_l: d.p,
             loc,
-            size_m,
+            size_m: size,
         });
     }
     Ok(Point3::from(camera))
-}
-
-fn object<'v>(v: &'v Value, field: &str) -> anyhow::Result<&'v Map<String, Value>> {
-    v.as_object()
-        .ok_or_else(|| anyhow!("{field}: expected a JSON object"))
-}
-
-fn only_keys(obj: &Map<String, Value>, field: &str, allowed: &[&str]) -> anyhow::Result<()> {
-    match obj.keys().find(|k| !allowed.contains(&k.as_str())) {
-        Some(k) => bail!("{field}: unknown key {k:?} (expected one of {allowed:?})"),
-        None => Ok(()),
-    }
-}
-
-fn required<'v>(obj: &'v Map<String, Value>, key: &str, parent: &str) -> anyhow::Result<&'v Value> {
-    obj.get(key).ok_or_else(|| {
-        if parent.is_empty() {
-            anyhow!("{key}: missing")
-        } else {
-            anyhow!("{parent}.{key}: missing")
-        }
-    })
-}
-
-/// The value of `key` unless it is missing or `null`.
-fn nullable<'v>(obj: &'v Map<String, Value>, key: &str) -> Option<&'v Value> {
-    obj.get(key).filter(|v| !v.is_null())
-}
-
-/// An array of exactly `N` finite numbers.
-fn numbers<const N: usize>(v: &Value, field: &str) -> anyhow::Result<[f64; N]> {
-    let items = v
-        .as_array()
-        .ok_or_else(|| anyhow!("{field}: expected an array of {N} numbers"))?;
-    if items.len() != N {
-        bail!(
-            "{field}: expected an array of {N} numbers, got {} elements",
-            items.len()
-        );
-    }
-    let mut out = [0.0; N];
-    for (i, (slot, item)) in out.iter_mut().zip(items).enumerate() {
-        let x = item
-            .as_f64()
-            .ok_or_else(|| anyhow!("{field}[{i}]: expected a number, got {item}"))?;
-        if !x.is_finite() {
-            bail!("{field}[{i}]: not finite ({x})");
-        }
-        *slot = x;
-    }
-    Ok(out)
 }
 
 /// A COCO name or official COCO id.
@@ -367,7 +315,7 @@ mod tests {
         let cases = [
             (
                 r#"{"camera_center":[0,0,0],"detections":[{"label":"chair","p":NaN}]}"#,
-                "malformed JSON",
+                "detections[0].p: expected value",
             ),
             (
                 r#"{"camera_center":[0,0],"detections":[]}"#,
@@ -375,10 +323,10 @@ mod tests {
             ),
             (
                 r#"{"camera_center":[0,0,"x"],"detections":[]}"#,
-                "camera_center[2]: expected a number",
+                "camera_center[2]: invalid type: string \"x\", expected f64",
             ),
-            (r#"{"detections":[]}"#, "camera_center: missing"),
-            (r#"{"camera_center":[0,0,0]}"#, "detections: missing"),
+            (r#"{"detections":[]}"#, "frame: missing field `camera_center`"),
+            (r#"{"camera_center":[0,0,0]}"#, "frame: missing field `detections`"),
             (
                 r#"{"camera_center":[0,0,0],"detections":[{"label":"chiar","p":0.5}]}"#,
                 "detections[0].label",
@@ -397,7 +345,7 @@ mod tests {
             ),
             (
                 r#"{"camera_center":[0,0,0],"detections":[{"label":"chair"}]}"#,
-                "detections[0].p: missing",
+                "detections[0]: missing field `p`",
             ),
             (
                 r#"{"camera_center":[0,0,0],"detections":[{"label":"chair","p":0.5,"loc":[1,2,3,4]}]}"#,
@@ -413,7 +361,7 @@ mod tests {
             ),
             (
                 r#"{"camera_center":[0,0,0],"detections":[{"label":"chair","p":0.5,"sise":[1,1]}]}"#,
-                "unknown key \"sise\"",
+                "detections[0].sise: unknown field `sise`",
             ),
             (
                 r#"{"camera_center":[0,0,0],"detections":[{"label":"chair","p":0.5,"loc":[0,0,0],"size":[1,1]}]}"#,
@@ -421,15 +369,18 @@ mod tests {
             ),
             (
                 r#"{"camera_center":[0,0,1e999],"detections":[]}"#,
-                "malformed JSON",
+                "camera_center[2]: number out of range",
             ),
             (r#"[1,2]"#, "frame: expected a JSON object"),
         ];
+        let mut wrong = Vec::new();
         for (bad, needle) in cases {
             let input = format!("{ok}\n{ok}\n{bad}\n{ok}\n");
             let err = format!("{:#}", run_str(&input).unwrap_err());
-            assert!(err.contains("in.jsonl: line 3"), "{err}");
-            assert!(err.contains(needle), "{err} lacks {needle}");
+            if !(err.contains("in.jsonl: line 3") && err.contains(needle)) {
+                wrong.push(format!("{err} lacks {needle}"));
+            }
         }
+        assert!(wrong.is_empty(), "{}", wrong.join("\n"));
     }
 }

@@ -292,7 +292,7 @@ fn exercise_map(mut map: ardet_map::OnlineSemanticMap) {
     let _ = map.save(std::io::sink());
 }
 
-/// `replay_stream`: a JSON-lines frame stream → [`ardet_cli::commands::replay::replay`] with
+/// `replay_stream`: a JSON-lines frame stream → [`ardet_experiment::replay::replay`] with
 /// the shipped scale database ([`ardet_scale::ScaleDb::shipped`]), the output discarded.
 ///
 /// Bytes: the stream, one frame a line (`{"camera_center":[x,y,z],"detections":[…]}`, see
@@ -302,7 +302,7 @@ pub fn replay_stream(data: &[u8]) {
         return;
     }
     let db = ardet_scale::ScaleDb::shipped();
-    let _ = ardet_cli::commands::replay::replay(data, std::io::sink(), &db, "fuzz");
+    let _ = ardet_experiment::replay::replay(data, std::io::sink(), &db, "fuzz");
 }
 
 /// `motion_file`: a phone trajectory text file (ARKit 13-column or ARCore 8-column lines) →

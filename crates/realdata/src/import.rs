@@ -1,4 +1,4 @@
-//! Import the realdata frames as ardet sessions (the [`ardet_synth::session`] format).
+//! Import the realdata frames as ardet sessions (the [`ardet_session::session`] format).
 //!
 //! One session folder per scene, flat under the output folder:
 //!

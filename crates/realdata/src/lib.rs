@@ -4,7 +4,7 @@
 //! the project (`../shared/realdata`: 5 SUN RGB-D frames, 3 posed ScanNet frames of
 //! `scene0000_00`; research-only data that never enters the repository) is read strictly
 //! ([`source`]) and written as ordinary session folders ([`mod@import`], the
-//! [`ardet_synth::session`] format with depth maps and a `dataset` tag) plus an
+//! [`ardet_session::session`] format with depth maps and a `dataset` tag) plus an
 //! `annotations.json` sidecar with every object's metric truth ([`annotations`]).
 //!
 //! - [`source`]: the realdata files (`index.json`, `*.frame.json`, `scene.json`, `f32` arrays);

@@ -4,8 +4,11 @@
 use ardet_core::Category;
 use nalgebra::{Affine2, Point2};
 
+use crate::error::{Result, SessionError};
 use crate::gt::GtInstance;
 use crate::image::RgbImage;
+use crate::session::{Session, SessionFrame};
+use ardet_core::View;
 
 /// A bright colour per category (stable across runs).
 pub fn category_colour(c: Category) -> [u8; 3] {
@@ -168,6 +171,72 @@ pub fn warp(
         }
     }
     out
+}
+
+/// The ground truth of `view` drawn on one frame of `session`: the original render, or its
+/// upright warp (the true upright view of a synthetic frame; for a recording, the view the
+/// orientation stage's roll θ of its gravity gives, [`ardet_orient::roll_from_gravity`] with
+/// the default tilt threshold). `None` when the frame has no ground truth in that view; an
+/// error when the session has no ground truth of the view or the frame has no image.
+pub fn overlay(session: &Session, frame: &SessionFrame, view: View) -> Result<Option<RgbImage>> {
+    let gt = match view {
+        View::Original => session.gt_original.as_ref(),
+        View::Upright => session.gt_upright.as_ref(),
+    };
+    let gt = gt.ok_or_else(|| SessionError::Format {
+        path: "gt_".to_owned().into(),
+        line: 0,
+        field: String::new(),
+        reason: format!("no ground truth for the {view} view"),
+    })?;
+    let Some(img) = &frame.image else {
+        return Err(SessionError::Format {
+            path: "frames.jsonl".into(),
+            line: 0,
+            field: format!("frame {}", frame.index),
+            reason: "no image (generate with --images)".into(),
+        });
+    };
+    let Some(fgt) = gt.iter().find(|g| g.frame_index == frame.index) else {
+        return Ok(None);
+    };
+    let mut canvas = match view {
+        View::Original => img.clone(),
+        View::Upright => {
+            let roll = match &frame.truth {
+                Some(t) => t.upright_roll_rad,
+                None => {
+                    let g = frame.gravity.in_camera(&frame.world_from_camera)?;
+                    ardet_orient::roll_from_gravity(&g, ardet_orient::DEFAULT_MIN_TILT_DEG)
+                        .unwrap_or(0.0)
+                }
+            };
+            let pose = frame
+                .truth
+                .as_ref()
+                .map_or(frame.world_from_camera, |t| t.world_from_camera);
+            let up = ardet_orient::upright_view(
+                &session.intrinsics,
+                &pose,
+                roll,
+                ardet_orient::Canvas::Expand,
+            )
+            .map_err(|e| SessionError::Format {
+                path: "session.json".into(),
+                line: 0,
+                field: "intrinsics".into(),
+                reason: e.to_string(),
+            })?;
+            warp(
+                img,
+                &up.original_from_upright,
+                up.intrinsics.width,
+                up.intrinsics.height,
+            )
+        }
+    };
+    draw_instances(&mut canvas, &fgt.instances);
+    Ok(Some(canvas))
 }
 
 #[cfg(test)]

@@ -19,7 +19,7 @@ pub struct RgbImage {
 }
 
 impl RgbImage {
-    /// A borrowed view for [`ArFrame`].
+    /// A borrowed view for [`ardet_core::ArFrame`].
     pub fn view(&self) -> Result<ImageView<'_>> {
         Ok(ImageView::rgb8(&self.data, self.width, self.height)?)
     }
@@ -36,7 +36,7 @@ pub struct DepthMap {
 }
 
 impl DepthMap {
-    /// A borrowed view for [`ArFrame::with_depth`] (fails when the buffer length does not
+    /// A borrowed view for [`ardet_core::ArFrame::with_depth`] (fails when the buffer length does not
     /// match the intrinsics' size).
     pub fn view(&self) -> Result<DepthView<'_>> {
         Ok(DepthView::new(&self.data_m, self.intrinsics)?)

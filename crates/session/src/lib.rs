@@ -13,7 +13,7 @@
 //! - [`image`]: RGB8 images and metric depth maps with their PNG (and JPEG) files;
 //! - [`draw`]: boxes and labels drawn on images (the overlays of `ardet synth overlay` and
 //!   `ardet detect`), and the upright warp of a render;
-//! - [`format`]: file names, the format version and the rule that every path in a session
+//! - [`format`](mod@format): file names, the format version and the rule that every path in a session
 //!   stays inside its folder.
 //!
 //! The format is specified in `docs/spec.md` (§6, "Session files"). Readers reject a wrong

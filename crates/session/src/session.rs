@@ -135,7 +135,7 @@ impl SessionFrame {
 /// One object of a synthetic room.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ObjectInfo {
-    /// Object id (as in [`GtInstance::object_id`]).
+    /// Object id (as in [`crate::GtInstance::object_id`]).
     pub id: u32,
     /// Model name.
     pub name: String,

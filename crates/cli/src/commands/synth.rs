@@ -8,9 +8,9 @@ use anyhow::{Context, bail};
 use ardet_session::Session;
 use ardet_session::image::write_png_small;
 use ardet_synth::depth::DepthConfig;
-use ardet_synth::generate::{FurnitureSource, SynthConfig, generate_session_with, room_seed};
+use ardet_core::View;
+use ardet_synth::generate::{FurnitureSource, SynthConfig, WriteSummary, write_rooms};
 use indicatif::{ProgressBar, ProgressStyle};
-use rayon::prelude::*;
 
 use ardet_experiment::output::StagedDir;
 
@@ -102,8 +102,8 @@ struct OverlayArgs {
     /// Session folder (with images/ and gt_*.json).
     #[arg(long)]
     session: PathBuf,
-    /// Which ground truth to draw.
-    #[arg(long, value_enum, default_value_t = View::Original)]
+    /// Which ground truth to draw: `original` or `upright`.
+    #[arg(long, default_value_t = View::Original)]
     view: View,
     /// Output folder for the overlay PNGs (replaced whole on success).
     #[arg(long)]
@@ -115,12 +115,6 @@ struct OverlayArgs {
     /// Only these frames (default: all).
     #[arg(long, value_delimiter = ',')]
     frames: Vec<u64>,
-}
-
-#[derive(Debug, Clone, Copy, clap::ValueEnum)]
-enum View {
-    Original,
-    Upright,
 }
 
 #[derive(Debug, clap::Args)]
@@ -217,7 +211,6 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
     if let Some(dir) = &a.assets {
         config.furniture = FurnitureSource::Assets(dir.clone());
     }
-    let library = config.furniture.load()?;
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(a.threads.unwrap_or(0))
         .build()?;
@@ -229,49 +222,11 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
         .progress_chars("=> "),
     );
     let start = Instant::now();
-    let results: Vec<anyhow::Result<(usize, usize)>> = pool.install(|| {
-        (0..a.rooms)
-            .into_par_iter()
-            .map(|i| {
-                let session = generate_session_with(room_seed(a.seed, i), &config, &library)
-                    .with_context(|| format!("room {i}"))?;
-                let dir = out.join(format!("room_{i:02}"));
-                session
-                    .write(&dir)
-                    .with_context(|| format!("writing {}", dir.display()))?;
-                if a.detections {
-                    ardet_synth::sim_detector::record_session(&Default::default(), &session, i)?
-                        .write(&dir)
-                        .with_context(|| format!("writing {}", dir.display()))?;
-                }
-                bar.inc(1);
-                let n_gt = session
-                    .gt_original
-                    .as_ref()
-                    .map_or(0, |g| g.iter().map(|f| f.instances.len()).sum());
-                Ok((session.frames.len(), n_gt))
-            })
-            .collect()
+    let summary = pool.install(|| {
+        write_rooms(a.rooms, a.seed, &config, out, a.detections, &|| bar.inc(1))
     });
     bar.finish_and_clear();
-    let (mut frames, mut instances) = (0, 0);
-    for r in results {
-        let (f, n) = r?;
-        frames += f;
-        instances += n;
-    }
-    if let Some(assets) = &library.assets {
-        // Renders made from the library must credit it: the credits travel with the data.
-        let path = out.join("ATTRIBUTION.txt");
-        let text = format!(
-            "The renders in these sessions use models and textures of {}:\n{}\n",
-            a.assets
-                .as_deref()
-                .map_or(String::new(), |d| d.display().to_string()),
-            assets.attributions().join("\n")
-        );
-        std::fs::write(&path, text).with_context(|| format!("writing {}", path.display()))?;
-    }
+    let WriteSummary { frames, instances } = summary?;
     staged.commit("synth")?;
     println!(
         "{} rooms, {frames} frames, {instances} GT instances (original view) in {:.1} s -> {}",
@@ -284,67 +239,18 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
 
 fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
     let session = Session::read(&a.session, true)?;
-    let gt = match a.view {
-        View::Original => session.gt_original.as_ref(),
-        View::Upright => session.gt_upright.as_ref(),
-    }
-    .with_context(|| {
-        format!(
-            "{}: no ground truth for the {:?} view",
-            a.session.display(),
-            a.view
-        )
-    })?;
     let staged = StagedDir::new(&a.out, a.force, &[&a.session])?;
     let mut written = 0;
     for frame in &session.frames {
         if !a.frames.is_empty() && !a.frames.contains(&frame.index) {
             continue;
         }
-        let Some(img) = &frame.image else {
-            bail!(
-                "{}: frame {} has no image (generate with --images)",
-                a.session.display(),
-                frame.index
-            )
-        };
-        let Some(fgt) = gt.iter().find(|g| g.frame_index == frame.index) else {
+        let Some(canvas) = ardet_session::draw::overlay(&session, frame, a.view)
+            .with_context(|| a.session.display().to_string())?
+        else {
             continue;
         };
-        let mut canvas = match a.view {
-            View::Original => img.clone(),
-            View::Upright => {
-                let roll = match &frame.truth {
-                    Some(t) => t.upright_roll_rad,
-                    None => {
-                        let g = frame.gravity.in_camera(&frame.world_from_camera)?;
-                        ardet_orient::roll_from_gravity(&g, ardet_orient::DEFAULT_MIN_TILT_DEG)
-                            .unwrap_or(0.0)
-                    }
-                };
-                let pose = frame
-                    .truth
-                    .as_ref()
-                    .map_or(frame.world_from_camera, |t| t.world_from_camera);
-                let up = ardet_orient::upright_view(
-                    &session.intrinsics,
-                    &pose,
-                    roll,
-                    ardet_orient::Canvas::Expand,
-                )?;
-                ardet_session::draw::warp(
-                    img,
-                    &up.original_from_upright,
-                    up.intrinsics.width,
-                    up.intrinsics.height,
-                )
-            }
-        };
-        ardet_session::draw::draw_instances(&mut canvas, &fgt.instances);
-        let name = match a.view {
-            View::Original => format!("{:06}_original.png", frame.index),
-            View::Upright => format!("{:06}_upright.png", frame.index),
-        };
+        let name = format!("{:06}_{}.png", frame.index, a.view);
         write_png_small(&staged.path().join(name), &canvas)?;
         written += 1;
     }
