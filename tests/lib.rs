@@ -9,9 +9,14 @@ use serde_json::Value;
 /// The workspace root.
 pub const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
 
-/// Builds the `ardet` binary (debug) and returns its path, found through cargo's JSON artifact
-/// messages so that any target dir works.
+/// Builds the `ardet` binary (debug) once per test process and returns its path, found
+/// through cargo's JSON artifact messages so that any target dir works.
 pub fn ardet_binary() -> PathBuf {
+    static BINARY: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
+    BINARY.get_or_init(build_ardet_binary).clone()
+}
+
+fn build_ardet_binary() -> PathBuf {
     let cargo = std::env::var("CARGO").unwrap_or_else(|_| "cargo".into());
     let output = Command::new(cargo)
         .current_dir(WORKSPACE)
@@ -93,5 +98,47 @@ impl Rng {
         for i in (1..v.len()).rev() {
             v.swap(i, self.below(i + 1));
         }
+    }
+}
+
+/// What the command-line tests share: running the binary, and the data folders beside the
+/// workspace (`../shared/realdata`, `../shared/assets`), whose absence fails the test.
+pub mod cli {
+    use std::path::{Path, PathBuf};
+    use std::process::Command;
+
+    /// Runs `ardet ARGS`: exit code, stdout, stderr.
+    pub fn ardet(args: &[&str]) -> (i32, String, String) {
+        let out = Command::new(super::ardet_binary())
+            .args(args)
+            .output()
+            .expect("the ardet binary runs");
+        (
+            out.status.code().unwrap_or(-1),
+            String::from_utf8_lossy(&out.stdout).into_owned(),
+            String::from_utf8_lossy(&out.stderr).into_owned(),
+        )
+    }
+
+    /// `../shared/<name>` beside the workspace, which must hold `index.json`.
+    fn shared(name: &str, what: &str) -> PathBuf {
+        let p = Path::new(super::WORKSPACE).join("../shared").join(name);
+        assert!(
+            p.join("index.json").is_file(),
+            "{what} is missing: this test reads {} (../shared/{name} beside the workspace; never \
+             copied into the repository)",
+            p.display()
+        );
+        p
+    }
+
+    /// The real RGB-D frames (research-only).
+    pub fn realdata() -> PathBuf {
+        shared("realdata", "the realdata folder")
+    }
+
+    /// The textured asset library.
+    pub fn assets() -> PathBuf {
+        shared("assets", "the asset library")
     }
 }

@@ -98,13 +98,27 @@ fn three_shards_merged_are_the_unsharded_ablation_byte_for_byte() {
     ok(
         cwd,
         &[
-            "ablation", "--sessions", "4", "--frames", "5", "--size", "160x120", "--seed", "9",
-            "--shard", "2/3", "--out", "other",
+            "ablation",
+            "--sessions",
+            "4",
+            "--frames",
+            "5",
+            "--size",
+            "160x120",
+            "--seed",
+            "9",
+            "--shard",
+            "2/3",
+            "--out",
+            "other",
         ],
     );
     let (success, _, e) = run(cwd, &["merge", "s1", "other", "s3", "--out", "bad"]);
     assert!(!success && e.contains("another run"), "{e}");
-    assert!(!cwd.join("bad").exists(), "a failed merge left output behind");
+    assert!(
+        !cwd.join("bad").exists(),
+        "a failed merge left output behind"
+    );
 }
 
 #[test]
@@ -139,10 +153,9 @@ fn each_seed_of_a_multi_seed_run_is_that_seeds_single_run() {
     single.extend(small);
     ok(cwd, &single);
     assert_same_files(&cwd.join("six"), &cwd.join("seeds/seed_6"));
-    let json: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(cwd.join("seeds/seeds.json")).expect("seeds.json"),
-    )
-    .expect("JSON");
+    let json: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(cwd.join("seeds/seeds.json")).expect("seeds.json"))
+            .expect("JSON");
     assert_eq!(json["seeds"], serde_json::json!([5, 6, 7]));
     let all = json["rows"]
         .as_array()
@@ -159,10 +172,9 @@ fn each_seed_of_a_multi_seed_run_is_that_seeds_single_run() {
     let mean = per_seed.iter().sum::<f64>() / 3.0;
     assert!((all["mean_ap"].as_f64().expect("mean") - mean).abs() < 1e-9);
     // The single run's AP of seed 6, from its results.json, is the middle entry.
-    let six: serde_json::Value = serde_json::from_slice(
-        &std::fs::read(cwd.join("six/results.json")).expect("results.json"),
-    )
-    .expect("JSON");
+    let six: serde_json::Value =
+        serde_json::from_slice(&std::fs::read(cwd.join("six/results.json")).expect("results.json"))
+            .expect("JSON");
     let ap6 = six["rows"]
         .as_array()
         .expect("rows")
@@ -170,5 +182,8 @@ fn each_seed_of_a_multi_seed_run_is_that_seeds_single_run() {
         .find(|r| r["name"] == "ALL")
         .and_then(|r| r["summary"]["AP"].as_f64())
         .expect("ALL ap");
-    assert!((per_seed[1] - 100.0 * ap6).abs() < 1e-9, "{per_seed:?} vs {ap6}");
+    assert!(
+        (per_seed[1] - 100.0 * ap6).abs() < 1e-9,
+        "{per_seed:?} vs {ap6}"
+    );
 }

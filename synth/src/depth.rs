@@ -105,6 +105,21 @@ impl Default for DepthConfig {
 }
 
 impl DepthConfig {
+    /// The default sensor at `width × height` pixels.
+    pub fn sized(width: u32, height: u32) -> DepthConfig {
+        DepthConfig {
+            width,
+            height,
+            ..DepthConfig::default()
+        }
+    }
+
+    /// The default sensor at a quarter of a colour camera's size per axis (at least 1 pixel),
+    /// like ARCore's Depth API (160x120 for 640x480).
+    pub fn quarter_of(width: u32, height: u32) -> DepthConfig {
+        DepthConfig::sized((width / 4).max(1), (height / 4).max(1))
+    }
+
     /// Checks the ranges.
     pub fn validate(&self) -> Result<()> {
         if self.width == 0 || self.height == 0 || self.width > 8192 || self.height > 8192 {

@@ -63,6 +63,19 @@ pub fn run_ablation(options: &AblationOptions, out: &Path) -> Result<AblationOut
         );
     }
     let setup = options.data.setup()?;
+    if options.progress {
+        eprintln!(
+            "ardet ablation: {} ({} rows)",
+            match &options.data.from {
+                Some(dir) => format!("sessions from {}", dir.display()),
+                None => format!(
+                    "{} synthetic rooms, seed {}",
+                    options.data.sessions, options.data.seed
+                ),
+            },
+            setup.row_specs().len()
+        );
+    }
     let total = options.data.session_count()?;
     let range = options.shard.range(total);
     let config = options.data.synth_config();

@@ -27,6 +27,30 @@ pub enum DetectorSpec {
     Recorded,
 }
 
+impl std::str::FromStr for DetectorSpec {
+    type Err = String;
+
+    /// `sim`, `onnx:MODEL.onnx` or `recorded`.
+    ///
+    /// ```
+    /// use ardet_experiment::DetectorSpec;
+    /// assert_eq!("sim".parse(), Ok(DetectorSpec::Sim));
+    /// assert_eq!("onnx:m.onnx".parse(), Ok(DetectorSpec::Onnx("m.onnx".into())));
+    /// assert_eq!("recorded".parse(), Ok(DetectorSpec::Recorded));
+    /// assert!("onnx:".parse::<DetectorSpec>().is_err() && "yolo".parse::<DetectorSpec>().is_err());
+    /// ```
+    fn from_str(s: &str) -> Result<Self, String> {
+        match s.split_once(':') {
+            None if s == "sim" => Ok(DetectorSpec::Sim),
+            None if s == "recorded" => Ok(DetectorSpec::Recorded),
+            Some(("onnx", path)) if !path.is_empty() => Ok(DetectorSpec::Onnx(PathBuf::from(path))),
+            _ => Err(format!(
+                "expected `sim`, `onnx:MODEL.onnx` or `recorded`, got {s:?}"
+            )),
+        }
+    }
+}
+
 /// Everything that decides an experiment's data and detector (the options `ardet ablation`
 /// and `ardet sweep` share).
 #[derive(Debug, Clone, PartialEq)]
@@ -154,13 +178,10 @@ impl DataSpec {
             config.render.height = height;
         }
         if self.geometry == GeometrySource::Depth {
-            // The default depth sensor at a quarter of the colour resolution, like ARCore's.
-            let defaults = ardet_synth::depth::DepthConfig::default();
-            config.depth = Some(ardet_synth::depth::DepthConfig {
-                width: (config.render.width / 4).max(1),
-                height: (config.render.height / 4).max(1),
-                ..defaults
-            });
+            config.depth = Some(ardet_synth::depth::DepthConfig::quarter_of(
+                config.render.width,
+                config.render.height,
+            ));
         }
         config
     }

@@ -6,8 +6,8 @@ use std::path::Path;
 
 use anyhow::{Context, Result};
 use ardet::orient::GravityOrientation;
-use ardet_core::{ArFrame, BBox, Category, Gravity, ImageView, Intrinsics, Pipeline};
 use ardet_core::nalgebra::{Isometry3, Vector3};
+use ardet_core::{ArFrame, BBox, Category, Gravity, ImageView, Intrinsics, Pipeline};
 use ardet_detect::{OnnxDetector, OutputLayout};
 use ardet_session::RgbImage;
 use ardet_session::draw::{category_colour, draw_label, draw_rect};
@@ -108,6 +108,44 @@ pub fn overlay(pixels: &[u8], w: u32, h: u32, detections: &[Reported]) -> RgbIma
         draw_label(&mut img, x0, ly, &label, [0, 0, 0], c);
     }
     img
+}
+
+/// The text lines of one photo: `PATH (WxH, roll θ deg): N detections`, then one line per
+/// detection (label, score, box in the photo's pixels).
+pub fn table_text(image: &Path, (w, h): (u32, u32), roll_deg: f64, dets: &[Reported]) -> String {
+    use std::fmt::Write as _;
+    let mut s = format!(
+        "{} ({w}x{h}, roll {roll_deg:.1} deg): {} detections\n",
+        image.display(),
+        dets.len()
+    );
+    for d in dets {
+        let _ = writeln!(
+            s,
+            "  {:<14} {:.3}  [{:.1}, {:.1}, {:.1}, {:.1}]",
+            d.label.name(),
+            d.p,
+            d.bbox.x0,
+            d.bbox.y0,
+            d.bbox.x1,
+            d.bbox.y1
+        );
+    }
+    s
+}
+
+/// Writes [`overlay`] of the photo as a PNG at `out`.
+pub fn write_overlay(
+    out: &Path,
+    pixels: &[u8],
+    (w, h): (u32, u32),
+    dets: &[Reported],
+) -> Result<()> {
+    let img = overlay(pixels, w, h, dets);
+    image::RgbImage::from_raw(img.width, img.height, img.data)
+        .context("overlay buffer size")?
+        .save(out)
+        .with_context(|| format!("writing {}", out.display()))
 }
 
 /// The `--json` line of one photo.

@@ -325,8 +325,14 @@ mod tests {
                 r#"{"camera_center":[0,0,"x"],"detections":[]}"#,
                 "camera_center[2]: invalid type: string \"x\", expected f64",
             ),
-            (r#"{"detections":[]}"#, "frame: missing field `camera_center`"),
-            (r#"{"camera_center":[0,0,0]}"#, "frame: missing field `detections`"),
+            (
+                r#"{"detections":[]}"#,
+                "frame: missing field `camera_center`",
+            ),
+            (
+                r#"{"camera_center":[0,0,0]}"#,
+                "frame: missing field `detections`",
+            ),
             (
                 r#"{"camera_center":[0,0,0],"detections":[{"label":"chiar","p":0.5}]}"#,
                 "detections[0].label",

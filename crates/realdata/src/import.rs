@@ -124,6 +124,29 @@ pub struct ImportedSession {
     pub annotated_instances: usize,
 }
 
+impl std::fmt::Display for ImportedSession {
+    /// `scannet_scene0000_00: 3 frames, 100/100/100 points per frame, 8 COCO objects / 23
+    /// objects -> DIR` (the line `ardet import` prints per session).
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let pts: Vec<String> = self
+            .points_per_frame
+            .iter()
+            .map(|n| n.to_string())
+            .collect();
+        write!(
+            f,
+            "{}: {} frame{}, {} points per frame, {} COCO objects / {} objects -> {}",
+            self.name,
+            self.frames,
+            if self.frames == 1 { "" } else { "s" },
+            pts.join("/"),
+            self.coco_instances,
+            self.annotated_instances,
+            self.dir.display()
+        )
+    }
+}
+
 /// One session built in memory, ready to write.
 #[derive(Debug, Clone)]
 pub struct BuiltSession {

@@ -93,6 +93,21 @@ pub struct StudySession {
     pub annotations: Annotations,
 }
 
+/// Imports the realdata folder `realdata` (both data sets, default options) into a temporary
+/// folder, reads the sessions back and removes the folder.
+pub fn import_and_load(realdata: &Path) -> Result<Vec<StudySession>> {
+    let tmp = std::env::temp_dir().join(format!("ardet-study-{}", std::process::id()));
+    let imported = crate::import(
+        realdata,
+        crate::Dataset::All,
+        crate::ImportOptions::default(),
+        &tmp,
+    )
+    .and_then(|_| load_sessions(&tmp));
+    let _ = std::fs::remove_dir_all(&tmp);
+    imported
+}
+
 /// Reads `dir` as one imported session (it holds `session.json`) or as a folder of them
 /// (every subfolder with a `session.json`, by name). Each needs an `annotations.json`.
 pub fn load_sessions(dir: &Path) -> Result<Vec<StudySession>> {
@@ -215,6 +230,20 @@ pub struct Study {
 
 /// Runs the study over `sessions` (see the module docs).
 pub fn run(sessions: &[StudySession], config: &StudyConfig, db: &ScaleDb) -> Result<Study> {
+    if config.trials == 0 {
+        return Err(crate::error::format_err(
+            std::path::Path::new("study"),
+            "trials",
+            "must be at least 1",
+        ));
+    }
+    if let Some(&n) = config.samples.iter().find(|&&n| n == 0) {
+        return Err(crate::error::format_err(
+            std::path::Path::new("study"),
+            "points",
+            format!("{n} is not a point count (give counts ≥ 1)"),
+        ));
+    }
     let mut geometries = vec![StudyGeometry::AllPoints];
     geometries.extend(config.samples.iter().map(|&n| StudyGeometry::Sampled(n)));
     let has_depth = sessions
@@ -512,6 +541,18 @@ impl Study {
             }
         }
         t
+    }
+
+    /// Writes `study.json` and `sizes_scatter.png` (all points) into `dir`; returns the JSON
+    /// text.
+    pub fn write(&self, dir: &Path) -> Result<String> {
+        let json = serde_json::to_string_pretty(&self.to_json())
+            .map_err(|e| crate::error::format_err(dir.join("study.json"), "", e.to_string()))?
+            + "\n";
+        let path = dir.join("study.json");
+        std::fs::write(&path, &json).map_err(crate::error::io_err(&path))?;
+        self.write_scatter(&dir.join("sizes_scatter.png"), StudyGeometry::AllPoints)?;
+        Ok(json)
     }
 
     /// The scatter plot of estimated against true height and width (log-log, one colour per

@@ -61,6 +61,33 @@ impl std::str::FromStr for SizeEstimator {
     }
 }
 
+impl SizeEstimator {
+    /// A comma-separated list of estimators in the order given (`gravity,paper`), or `all`
+    /// for [`SizeEstimator::ALL`]; an estimator listed twice is an error.
+    ///
+    /// ```
+    /// use ardet_scale::SizeEstimator::{self, *};
+    /// assert_eq!(SizeEstimator::parse_list("gravity, paper"), Ok(vec![Gravity, Paper]));
+    /// assert_eq!(SizeEstimator::parse_list("all"), Ok(vec![Paper, Depth, Gravity]));
+    /// assert!(SizeEstimator::parse_list("paper,paper").is_err());
+    /// assert!(SizeEstimator::parse_list("euclid").unwrap_err().contains("gravity"));
+    /// ```
+    pub fn parse_list(s: &str) -> Result<Vec<SizeEstimator>, String> {
+        if s == "all" {
+            return Ok(SizeEstimator::ALL.to_vec());
+        }
+        let mut list = Vec::new();
+        for part in s.split(',') {
+            let e: SizeEstimator = part.trim().parse()?;
+            if list.contains(&e) {
+                return Err(format!("{e} is listed twice in {s:?}"));
+            }
+            list.push(e);
+        }
+        Ok(list)
+    }
+}
+
 impl std::fmt::Display for SizeEstimator {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         f.write_str(self.name())

@@ -61,7 +61,7 @@ pub struct DataArgs {
     #[arg(long, value_name = "N")]
     pub frames: Option<usize>,
     /// Image size of the synthetic sessions, `WIDTHxHEIGHT` (default 640x480).
-    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    #[arg(long, value_name = "WxH", value_parser = |s: &str| super::parse_wxh(s, 16))]
     pub size: Option<(u32, u32)>,
     /// Recorded sessions instead: a session folder (with session.json) or a folder of them.
     #[arg(long, value_name = "DIR")]
@@ -75,8 +75,8 @@ pub struct DataArgs {
     pub scale_db: Option<PathBuf>,
     /// `sim` (the simulated SSD, default), `onnx:MODEL.onnx` (a real model on the renders) or
     /// `recorded` (each `--from` session's detections.jsonl, e.g. an on-device detector's).
-    #[arg(long, default_value = "sim", value_parser = parse_detector)]
-    pub detector: DetectorArg,
+    #[arg(long, default_value = "sim")]
+    pub detector: DetectorSpec,
     /// Parameters of the simulated detector (TOML; default: the shipped calibration).
     #[arg(long, value_name = "FILE")]
     pub sim_params: Option<PathBuf>,
@@ -94,60 +94,18 @@ pub struct DataArgs {
     /// `depth` (Eq. 1 with the camera-frame depth of loc) or `gravity` (the box-edge rays cut
     /// by the vertical plane through loc). A comma-separated list, or `all`, runs every row
     /// with geometry once per estimator, side by side.
-    #[arg(long, default_value = "paper", value_name = "LIST", value_parser = parse_estimators)]
+    #[arg(long, default_value = "paper", value_name = "LIST", value_parser = Estimators::parse)]
     pub size_estimator: Estimators,
 }
 
-/// `--size-estimator` as parsed: one or more estimators, in the order given.
+/// `--size-estimator` as parsed (one value holding a list, so clap does not take it for a
+/// repeated option).
 #[derive(Debug, Clone, PartialEq)]
 pub struct Estimators(pub Vec<SizeEstimator>);
 
-fn parse_estimators(s: &str) -> Result<Estimators, String> {
-    if s == "all" {
-        return Ok(Estimators(SizeEstimator::ALL.to_vec()));
-    }
-    let mut list = Vec::new();
-    for part in s.split(',') {
-        let e: SizeEstimator = part.trim().parse()?;
-        if list.contains(&e) {
-            return Err(format!("{e} is listed twice in {s:?}"));
-        }
-        list.push(e);
-    }
-    Ok(Estimators(list))
-}
-
-/// `--detector` as parsed.
-#[derive(Debug, Clone)]
-pub enum DetectorArg {
-    /// The simulated detector.
-    Sim,
-    /// An ONNX model path.
-    Onnx(PathBuf),
-    /// The sessions' `detections.jsonl`.
-    Recorded,
-}
-
-fn parse_size(s: &str) -> Result<(u32, u32), String> {
-    let parsed = s
-        .split_once('x')
-        .and_then(|(w, h)| Some((w.parse::<u32>().ok()?, h.parse::<u32>().ok()?)));
-    match parsed {
-        Some((w, h)) if w >= 16 && h >= 16 => Ok((w, h)),
-        _ => Err(format!(
-            "expected WIDTHxHEIGHT with both sides ≥ 16, e.g. 640x480, got {s:?}"
-        )),
-    }
-}
-
-fn parse_detector(s: &str) -> Result<DetectorArg, String> {
-    match s.split_once(':') {
-        None if s == "sim" => Ok(DetectorArg::Sim),
-        None if s == "recorded" => Ok(DetectorArg::Recorded),
-        Some(("onnx", path)) if !path.is_empty() => Ok(DetectorArg::Onnx(PathBuf::from(path))),
-        _ => Err(format!(
-            "expected `sim`, `onnx:MODEL.onnx` or `recorded`, got {s:?}"
-        )),
+impl Estimators {
+    fn parse(s: &str) -> Result<Estimators, String> {
+        SizeEstimator::parse_list(s).map(Estimators)
     }
 }
 
@@ -162,11 +120,7 @@ impl DataArgs {
             from: self.from.clone(),
             assets: self.assets.clone(),
             scale_db: self.scale_db.clone(),
-            detector: match &self.detector {
-                DetectorArg::Sim => DetectorSpec::Sim,
-                DetectorArg::Onnx(p) => DetectorSpec::Onnx(p.clone()),
-                DetectorArg::Recorded => DetectorSpec::Recorded,
-            },
+            detector: self.detector.clone(),
             sim_params: self.sim_params.clone(),
             min_score: self.min_score,
             geometry: self.geometry,
@@ -189,18 +143,6 @@ pub fn run(args: &Args) -> Result<()> {
     };
     // Refused before any work when --out may not be replaced.
     let staged = StagedDir::new(&args.out, args.force, &options.data.input_paths())?;
-    let setup = options.data.setup()?;
-    eprintln!(
-        "ardet ablation: {} ({} rows)",
-        match &args.data.from {
-            Some(dir) => format!("sessions from {}", dir.display()),
-            None => format!(
-                "{} synthetic rooms, seed {}",
-                args.data.sessions, args.data.seed
-            ),
-        },
-        setup.row_specs().len()
-    );
     let outcome = ardet_experiment::run_ablation(&options, staged.path())?;
     print!("{}", outcome.stdout);
     super::commit_and_report(staged, "ablation", &outcome.wrote)?;
@@ -211,48 +153,4 @@ pub fn run(args: &Args) -> Result<()> {
         started.elapsed().as_secs_f64()
     );
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use std::path::Path;
-
-    #[test]
-    fn detector_argument_parses_sim_and_onnx() {
-        assert!(matches!(parse_detector("sim"), Ok(DetectorArg::Sim)));
-        assert!(
-            matches!(parse_detector("onnx:m.onnx"), Ok(DetectorArg::Onnx(p)) if p == Path::new("m.onnx"))
-        );
-        assert!(matches!(
-            parse_detector("recorded"),
-            Ok(DetectorArg::Recorded)
-        ));
-        assert!(parse_detector("onnx:").is_err());
-        assert!(parse_detector("yolo").is_err());
-    }
-
-    #[test]
-    fn estimator_lists_parse_in_order_and_reject_repeats() {
-        use SizeEstimator::*;
-        assert_eq!(parse_estimators("paper"), Ok(Estimators(vec![Paper])));
-        assert_eq!(
-            parse_estimators("gravity,paper"),
-            Ok(Estimators(vec![Gravity, Paper]))
-        );
-        assert_eq!(
-            parse_estimators("all"),
-            Ok(Estimators(vec![Paper, Depth, Gravity]))
-        );
-        assert!(parse_estimators("paper,paper").is_err());
-        assert!(parse_estimators("euclid").unwrap_err().contains("gravity"));
-    }
-
-    #[test]
-    fn size_argument_parses_and_rejects_tiny_or_malformed() {
-        assert_eq!(parse_size("640x480"), Ok((640, 480)));
-        assert!(parse_size("8x8").is_err());
-        assert!(parse_size("640*480").is_err());
-        assert!(parse_size("x480").is_err());
-    }
 }

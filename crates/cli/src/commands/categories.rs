@@ -1,6 +1,7 @@
 //! `ardet categories`: the COCO table.
 
-use std::io::Write;
+use std::fmt::Write as _;
+use std::io::Write as _;
 
 use ardet::Category;
 
@@ -12,52 +13,17 @@ pub struct Args {
     pub json: bool,
 }
 
-/// Prints the table to stdout.
+/// Prints the table (`index  id  name`, one category a line) or the JSON lines to stdout.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let mut out = std::io::stdout().lock();
-    write!(out, "{}", render(args.json))?;
-    Ok(())
-}
-
-fn render(json: bool) -> String {
-    let mut s = String::new();
-    if !json {
-        s.push_str("index  id  name\n");
-    }
+    let mut s = String::from(if args.json { "" } else { "index  id  name\n" });
     for c in Category::all() {
-        if json {
-            s.push_str(&format!(
-                "{{\"index\":{},\"id\":{},\"name\":\"{}\"}}\n",
-                c.index(),
-                c.coco_id(),
-                c.name()
-            ));
+        let (index, id, name) = (c.index(), c.coco_id(), c.name());
+        if args.json {
+            writeln!(s, r#"{{"index":{index},"id":{id},"name":"{name}"}}"#)?;
         } else {
-            s.push_str(&format!(
-                "{:>5}  {:>2}  {}\n",
-                c.index(),
-                c.coco_id(),
-                c.name()
-            ));
+            writeln!(s, "{index:>5}  {id:>2}  {name}")?;
         }
     }
-    s
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn table_lists_all_80_with_official_ids() {
-        let table = render(false);
-        assert_eq!(table.lines().count(), 81);
-        assert!(table.contains("   56  62  chair\n"));
-        assert!(table.contains("   79  90  toothbrush\n"));
-        let json = render(true);
-        assert!(
-            json.lines()
-                .any(|l| l == r#"{"index":60,"id":67,"name":"dining table"}"#)
-        );
-    }
+    std::io::stdout().lock().write_all(s.as_bytes())?;
+    Ok(())
 }

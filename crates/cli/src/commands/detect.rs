@@ -7,7 +7,7 @@ use ardet_experiment::output::StagedDir;
 
 use anyhow::{Context, Result};
 use ardet_detect::OutputLayout;
-use ardet_experiment::photos::{detect_photo, detector, json_line, overlay};
+use ardet_experiment::photos::{detect_photo, detector, json_line, table_text, write_overlay};
 use nalgebra::Vector3;
 
 /// Options of `ardet detect`.
@@ -99,93 +99,19 @@ pub fn run(args: &Args) -> Result<()> {
         if args.json {
             stdout.write_all(json_line(path, roll_deg, &dets).as_bytes())?;
         } else {
-            writeln!(
-                stdout,
-                "{} ({w}x{h}, roll {roll_deg:.1} deg): {} detections",
-                path.display(),
-                dets.len()
-            )?;
-            for d in &dets {
-                writeln!(
-                    stdout,
-                    "  {:<14} {:.3}  [{:.1}, {:.1}, {:.1}, {:.1}]",
-                    d.label.name(),
-                    d.p,
-                    d.bbox.x0,
-                    d.bbox.y0,
-                    d.bbox.x1,
-                    d.bbox.y1
-                )?;
-            }
+            stdout.write_all(table_text(path, (w, h), roll_deg, &dets).as_bytes())?;
         }
         if let Some(staged) = &staged {
-            let dir = staged.path();
             let stem = path
                 .file_stem()
                 .and_then(|s| s.to_str())
                 .context("image path has no file name")?;
-            let out = dir.join(format!("{stem}_detections.png"));
-            let img = overlay(&pixels, w, h, &dets);
-            let buffer = image::RgbImage::from_raw(img.width, img.height, img.data)
-                .context("overlay buffer size")?;
-            buffer
-                .save(&out)
-                .with_context(|| format!("writing {}", out.display()))?;
+            let out = staged.path().join(format!("{stem}_detections.png"));
+            write_overlay(&out, &pixels, (w, h), &dets)?;
         }
     }
     if let Some(staged) = staged {
         staged.commit("detect")?;
     }
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-    use ardet_core::Category;
-    use ardet_session::draw::category_colour;
-
-    #[test]
-    fn gravity_parses_three_finite_components() {
-        assert_eq!(
-            parse_gravity("1,-2, 3").unwrap(),
-            Vector3::new(1.0, -2.0, 3.0)
-        );
-        assert!(parse_gravity("1,2").is_err());
-        assert!(parse_gravity("0,0,0").is_err());
-        assert!(parse_gravity("nan,1,0").is_err());
-    }
-
-    #[test]
-    fn run_writes_overlays() {
-        let dir = tempfile::tempdir().unwrap();
-        let photo = dir.path().join("grey.png");
-        image::RgbImage::from_pixel(64, 32, image::Rgb([90, 90, 90]))
-            .save(&photo)
-            .unwrap();
-        let args = Args {
-            model: Path::new(concat!(
-                env!("CARGO_MANIFEST_DIR"),
-                "/../../fixtures/onnx/tiny_ultralytics.onnx"
-            ))
-            .to_path_buf(),
-            images: vec![photo],
-            gravity: None,
-            out: Some(dir.path().join("out")),
-            force: false,
-            threads: 1,
-            score_threshold: None,
-            top_k: 10,
-            layout: None,
-            json: true,
-        };
-        run(&args).unwrap();
-        let overlay = image::open(dir.path().join("out/grey_detections.png"))
-            .unwrap()
-            .to_rgb8();
-        assert_eq!(overlay.dimensions(), (64, 32));
-        let chair = Category::from_name("chair").unwrap();
-        // The chair box's bottom edge (y = 13) in its colour.
-        assert_eq!(overlay.get_pixel(20, 13).0, category_colour(chair));
-    }
 }

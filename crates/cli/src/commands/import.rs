@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use ardet_experiment::output::StagedDir;
 
 use anyhow::Context;
-use ardet_realdata::import::{ImportOptions, ImportedSession, PointsChoice, import};
+use ardet_realdata::import::{ImportOptions, PointsChoice, import};
 use ardet_realdata::source::Dataset;
 
 /// Which data set(s) of the realdata folder to import.
@@ -72,50 +72,7 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
     }
     staged.commit("import")?;
     for s in &sessions {
-        println!("{}", line(s));
+        println!("{s}");
     }
     Ok(())
-}
-
-fn line(s: &ImportedSession) -> String {
-    let pts: Vec<String> = s.points_per_frame.iter().map(|n| n.to_string()).collect();
-    format!(
-        "{}: {} frame{}, {} points per frame, {} COCO objects / {} objects -> {}",
-        s.name,
-        s.frames,
-        if s.frames == 1 { "" } else { "s" },
-        pts.join("/"),
-        s.coco_instances,
-        s.annotated_instances,
-        s.dir.display()
-    )
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn points_option_parses_all_and_numbers() {
-        assert_eq!(parse_points("all"), Ok(PointsChoice::All));
-        assert_eq!(parse_points("100"), Ok(PointsChoice::Sample(100)));
-        assert!(parse_points("-3").is_err() && parse_points("many").is_err());
-    }
-
-    #[test]
-    fn summary_line_names_session_frames_points_and_objects() {
-        let s = ImportedSession {
-            name: "scannet_scene0000_00".into(),
-            dir: PathBuf::from("out/scannet_scene0000_00"),
-            kind: ardet_realdata::source::DatasetKind::ScanNet,
-            frames: 3,
-            points_per_frame: vec![100, 100, 100],
-            coco_instances: 8,
-            annotated_instances: 23,
-        };
-        assert_eq!(
-            line(&s),
-            "scannet_scene0000_00: 3 frames, 100/100/100 points per frame, 8 COCO objects / 23 objects -> out/scannet_scene0000_00"
-        );
-    }
 }

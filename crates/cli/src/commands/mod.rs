@@ -14,25 +14,40 @@ pub mod synth;
 /// `--threads N`: `1..=ardet_core::limits::MAX_THREADS` (more only slows down: issue 16 found
 /// `detect --threads 1000` taking minutes).
 pub fn parse_threads(s: &str) -> Result<usize, String> {
-    let n: usize = s
-        .parse()
-        .map_err(|e| format!("{s:?} is not a thread count: {e}"))?;
-    ardet_core::limits::check_threads("--threads", n)
-        .map_err(|_| format!("{n}: must lie in 1..={}", ardet_core::limits::MAX_THREADS))
+    parse_count(s, "a thread count", ardet_core::limits::MAX_THREADS, "")
 }
 
-/// `--rooms N` / `--sessions N`: `1..=ardet_core::limits::MAX_SESSIONS`.
+/// `--rooms N` / `--sessions N` / `--seeds N`: `1..=ardet_core::limits::MAX_SESSIONS`.
 pub fn parse_sessions(s: &str) -> Result<usize, String> {
-    let n: usize = s
-        .parse()
-        .map_err(|e| format!("{s:?} is not a number of sessions: {e}"))?;
-    if n == 0 || n > ardet_core::limits::MAX_SESSIONS {
-        return Err(format!(
-            "{n}: must lie in 1..={} (ardet_core::limits::MAX_SESSIONS)",
-            ardet_core::limits::MAX_SESSIONS
-        ));
+    let max = ardet_core::limits::MAX_SESSIONS;
+    parse_count(
+        s,
+        "a number of sessions",
+        max,
+        " (ardet_core::limits::MAX_SESSIONS)",
+    )
+}
+
+/// A count in `1..=max`; errors say what it counts and the bound.
+fn parse_count(s: &str, what: &str, max: usize, bound: &str) -> Result<usize, String> {
+    let n: usize = s.parse().map_err(|e| format!("{s:?} is not {what}: {e}"))?;
+    if n == 0 || n > max {
+        return Err(format!("{n}: must lie in 1..={max}{bound}"));
     }
     Ok(n)
+}
+
+/// `WxH` (or `WXH`) with both sides at least `min` pixels, e.g. `640x480`.
+pub fn parse_wxh(s: &str, min: u32) -> Result<(u32, u32), String> {
+    let parsed = s
+        .split_once(['x', 'X'])
+        .and_then(|(w, h)| Some((w.trim().parse::<u32>().ok()?, h.trim().parse::<u32>().ok()?)));
+    match parsed {
+        Some((w, h)) if w >= min && h >= min => Ok((w, h)),
+        _ => Err(format!(
+            "expected WIDTHxHEIGHT with both sides ≥ {min}, e.g. 640x480, got {s:?}"
+        )),
+    }
 }
 
 /// Swaps the staged output into place and says what was written (paths under `--out`).

@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 
 use anyhow::{Context, Result, bail};
-use ardet_realdata::study::{self, StudyConfig, StudyGeometry};
+use ardet_realdata::study::{self, StudyConfig};
 
 use ardet_experiment::output::StagedDir;
 use ardet_scale::ScaleDb;
@@ -83,12 +83,6 @@ pub fn run(args: &Args) -> Result<()> {
 }
 
 fn sizes(args: &SizesArgs) -> Result<()> {
-    if args.trials == 0 {
-        bail!("--trials must be at least 1");
-    }
-    if let Some(&n) = args.points.iter().find(|&&n| n == 0) {
-        bail!("--points: {n} is not a point count (give counts ≥ 1)");
-    }
     let db = match &args.scale_db {
         Some(path) => ScaleDb::from_toml_file(path)?,
         None => ScaleDb::shipped(),
@@ -102,18 +96,8 @@ fn sizes(args: &SizesArgs) -> Result<()> {
     let sessions = match (&args.from, &args.realdata) {
         (Some(dir), _) => study::load_sessions(dir)
             .with_context(|| format!("reading sessions from {}", dir.display()))?,
-        (None, Some(realdata)) => {
-            let tmp = std::env::temp_dir().join(format!("ardet-study-{}", std::process::id()));
-            let imported = ardet_realdata::import(
-                realdata,
-                ardet_realdata::Dataset::All,
-                ardet_realdata::ImportOptions::default(),
-                &tmp,
-            )
-            .and_then(|_| study::load_sessions(&tmp));
-            let _ = std::fs::remove_dir_all(&tmp);
-            imported.with_context(|| format!("importing {}", realdata.display()))?
-        }
+        (None, Some(realdata)) => study::import_and_load(realdata)
+            .with_context(|| format!("importing {}", realdata.display()))?,
         (None, None) => bail!("give --from DIR (imported sessions) or --realdata DIR"),
     };
     let config = StudyConfig {
@@ -123,14 +107,8 @@ fn sizes(args: &SizesArgs) -> Result<()> {
         ..StudyConfig::default()
     };
     let result = study::run(&sessions, &config, &db)?;
-    let json = serde_json::to_string_pretty(&result.to_json())? + "\n";
     // Both files go to a staging folder first, so a failure leaves no half-written output.
-    let tmp = staged.path();
-    std::fs::write(tmp.join("study.json"), &json)
-        .with_context(|| format!("writing {}", args.out.display()))?;
-    result
-        .write_scatter(&tmp.join("sizes_scatter.png"), StudyGeometry::AllPoints)
-        .with_context(|| format!("writing {}", args.out.display()))?;
+    let json = result.write(staged.path())?;
     staged.commit("study sizes")?;
     if args.json {
         print!("{json}");

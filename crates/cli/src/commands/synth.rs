@@ -5,10 +5,10 @@ use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
+use ardet_core::View;
 use ardet_session::Session;
 use ardet_session::image::write_png_small;
 use ardet_synth::depth::DepthConfig;
-use ardet_core::View;
 use ardet_synth::generate::{FurnitureSource, SynthConfig, WriteSummary, write_rooms};
 use indicatif::{ProgressBar, ProgressStyle};
 
@@ -93,7 +93,7 @@ struct GenerateArgs {
     depth: bool,
     /// Depth map size `WxH` (implies --depth; default: the colour size / 4, i.e. 160x120 for
     /// 640x480 like ARCore; 256x192 is the iPhone LiDAR's).
-    #[arg(long, value_name = "WxH", value_parser = parse_size)]
+    #[arg(long, value_name = "WxH", value_parser = |s: &str| super::parse_wxh(s, 1))]
     depth_size: Option<(u32, u32)>,
 }
 
@@ -161,20 +161,6 @@ fn parse_frames(s: &str) -> anyhow::Result<[usize; 2]> {
     })
 }
 
-fn parse_size(s: &str) -> anyhow::Result<(u32, u32)> {
-    let parse = |t: &str| {
-        t.trim()
-            .parse::<u32>()
-            .ok()
-            .filter(|&n| n > 0)
-            .with_context(|| format!("{s:?}: expected WxH, e.g. 160x120"))
-    };
-    let (w, h) = s
-        .split_once(['x', 'X'])
-        .with_context(|| format!("{s:?}: expected WxH, e.g. 160x120"))?;
-    Ok((parse(w)?, parse(h)?))
-}
-
 fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
     let Some(target) = &a.out else {
         bail!("--out DIR is required")
@@ -194,17 +180,10 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
     config.render.width = a.width;
     config.render.height = a.height;
     config.render.images = a.images;
-    if a.depth || a.depth_size.is_some() {
-        // Default: a quarter of the colour size per axis (ARCore's 160x120 for 640x480).
-        let (width, height) = a
-            .depth_size
-            .unwrap_or(((a.width / 4).max(1), (a.height / 4).max(1)));
-        config.depth = Some(DepthConfig {
-            width,
-            height,
-            ..DepthConfig::default()
-        });
-    }
+    config.depth = match a.depth_size {
+        Some((w, h)) => Some(DepthConfig::sized(w, h)),
+        None => a.depth.then(|| DepthConfig::quarter_of(a.width, a.height)),
+    };
     if let Some(dir) = &a.furniture {
         config.furniture = FurnitureSource::Dir(dir.clone());
     }
@@ -222,9 +201,8 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
         .progress_chars("=> "),
     );
     let start = Instant::now();
-    let summary = pool.install(|| {
-        write_rooms(a.rooms, a.seed, &config, out, a.detections, &|| bar.inc(1))
-    });
+    let summary =
+        pool.install(|| write_rooms(a.rooms, a.seed, &config, out, a.detections, &|| bar.inc(1)));
     bar.finish_and_clear();
     let WriteSummary { frames, instances } = summary?;
     staged.commit("synth")?;
@@ -257,18 +235,4 @@ fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
     staged.commit("synth overlay")?;
     println!("{written} overlays -> {}", a.out.display());
     Ok(())
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    #[test]
-    fn depth_size_parses_wxh() {
-        assert_eq!(parse_size("160x120").unwrap(), (160, 120));
-        assert_eq!(parse_size("256X192").unwrap(), (256, 192));
-        for bad in ["160", "0x120", "x", "160x-1", "axb"] {
-            assert!(parse_size(bad).is_err(), "{bad}");
-        }
-    }
 }

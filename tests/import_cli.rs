@@ -1,8 +1,7 @@
 //! `ardet import`: the command-line contract, on the realdata folder beside the workspace
 //! (`../shared/realdata`; the test fails when it is missing).
 
-mod common;
-use common::{ardet, realdata};
+use ardet_tests::cli::{ardet, realdata};
 
 #[test]
 fn import_writes_one_session_per_scene_and_reports_bad_input_in_one_line() {

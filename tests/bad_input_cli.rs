@@ -3,8 +3,6 @@
 //! regression to a hang fails here instead of stalling the suite. A panic (exit 101) or an
 //! abort (a signal) never counts as a clear error.
 
-mod common;
-
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -16,7 +14,7 @@ const DEADLINE: Duration = Duration::from_secs(120);
 
 /// Runs `ardet ARGS` with a deadline: (exit code, stdout, stderr). A hang or a signal fails.
 fn ardet(args: &[&str]) -> (i32, String, String) {
-    let mut child = Command::new(env!("CARGO_BIN_EXE_ardet"))
+    let mut child = Command::new(ardet_tests::ardet_binary())
         .args(args)
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -309,8 +307,7 @@ fn synth_motion_with_poses_1e29_2e26_and_1e21_ns_apart_is_refused_not_a_panic() 
 
 #[test]
 fn detect_with_a_model_declaring_a_100000x100000_input_is_refused_before_allocating() {
-    let model =
-        Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/onnx/tiny_huge_input.onnx");
+    let model = Path::new(ardet_tests::WORKSPACE).join("fixtures/onnx/tiny_huge_input.onnx");
     assert!(model.is_file(), "fixture {} missing", model.display());
     let dir = tempfile::tempdir().expect("tempdir");
     let photo = dir.path().join("grey.png");
@@ -386,7 +383,7 @@ fn ablation_from_a_session_with_a_duplicate_frame_index_is_refused() {
 
 #[test]
 fn detect_gravity_1e308_1e308_0_is_the_45_degree_roll_not_upright() {
-    let model = Path::new(env!("CARGO_MANIFEST_DIR")).join("../../fixtures/onnx/tiny_yolox.onnx");
+    let model = Path::new(ardet_tests::WORKSPACE).join("fixtures/onnx/tiny_yolox.onnx");
     let dir = tempfile::tempdir().expect("tempdir");
     let photo = dir.path().join("grey.png");
     image::RgbImage::from_pixel(64, 32, image::Rgb([90, 90, 90]))
@@ -624,7 +621,7 @@ fn killed_runs_leave_a_whole_output(old: &[&str], new: &[&str], out: &Path, n: u
     for k in 0..n {
         // 5 % .. 100 % of the run, the commit at the very end included.
         let at = full.mul_f64(0.05 + 0.95 * k as f64 / (n - 1).max(1) as f64);
-        let mut child = Command::new(env!("CARGO_BIN_EXE_ardet"))
+        let mut child = Command::new(ardet_tests::ardet_binary())
             .args(new)
             .stdout(Stdio::null())
             .stderr(Stdio::null())

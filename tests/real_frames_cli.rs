@@ -4,8 +4,7 @@
 
 use std::path::{Path, PathBuf};
 
-mod common;
-use common::{ardet, realdata};
+use ardet_tests::cli::{ardet, realdata};
 
 fn imported(tmp: &Path) -> PathBuf {
     let out = tmp.join("real");

@@ -2,8 +2,7 @@
 //! command-line contracts. The asset tests read `../shared/assets` beside the workspace and
 //! fail when it is missing.
 
-mod common;
-use common::{ardet, assets};
+use ardet_tests::cli::{ardet, assets};
 
 #[test]
 fn synth_with_assets_writes_rendered_sessions_with_3d_boxes() {
