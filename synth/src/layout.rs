@@ -47,79 +47,25 @@ use ardet_core::Category;
 
 use crate::assets::{AssetLibrary, AssetModel, SurfaceTexture};
 use crate::error::{Result, SynthError};
+use crate::furniture::FurnitureLibrary;
 use crate::furniture::{CATALOG, FurnitureModel, Placement, SizeDistribution};
 use crate::material::Material;
 use crate::rng::SynthRng;
-use crate::room::{PlanItem, Planner, Room, RoomConfig, sample_size};
+use crate::room::{PlanItem, Planner, Room, RoomConfig, RoomType, sample_size};
 
-/// The kind of room built from an asset library (see the `layout` module of `ardet-synth`).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
-#[serde(rename_all = "snake_case")]
-pub enum RoomType {
-    /// Couch facing a TV, low table, plants, clock.
-    LivingRoom,
-    /// Bed, night tables with small objects, clock.
-    Bedroom,
-    /// Fridge, oven, sink, counters with a microwave, a table with chairs, clock.
-    Kitchen,
-    /// A table with chairs and tableware, plants, clock.
-    DiningRoom,
-    /// Toilet, sink.
-    Bathroom,
-    /// Desk with chair, monitor, keyboard, mouse, laptop; clock.
-    Office,
-}
-
-impl RoomType {
-    /// Every type, in the order [`RoomType::from_seed`] draws from.
-    pub const ALL: [RoomType; 6] = [
-        RoomType::LivingRoom,
-        RoomType::Bedroom,
-        RoomType::Kitchen,
-        RoomType::DiningRoom,
-        RoomType::Bathroom,
-        RoomType::Office,
-    ];
-
-    /// The type of the room with this seed (uniform over [`RoomType::ALL`]).
-    pub fn from_seed(seed: u64) -> RoomType {
-        let mut rng = SynthRng::derive(seed, 7);
-        RoomType::ALL[rng.below(RoomType::ALL.len())]
-    }
-
-    /// Snake-case name (`living_room`).
-    pub fn name(self) -> &'static str {
-        match self {
-            RoomType::LivingRoom => "living_room",
-            RoomType::Bedroom => "bedroom",
-            RoomType::Kitchen => "kitchen",
-            RoomType::DiningRoom => "dining_room",
-            RoomType::Bathroom => "bathroom",
-            RoomType::Office => "office",
-        }
-    }
-
-    /// The categories every room of this type contains (when the library has them and the
-    /// room is at least its type's smallest size).
-    pub fn core_categories(self) -> &'static [&'static str] {
-        match self {
-            RoomType::LivingRoom => &["couch", "tv", "potted plant", "clock"],
-            RoomType::Bedroom => &["bed", "clock"],
-            RoomType::Kitchen => &["refrigerator", "oven", "sink", "clock"],
-            RoomType::DiningRoom => &["dining table", "chair", "clock"],
-            RoomType::Bathroom => &["toilet", "sink"],
-            RoomType::Office => &["dining table", "chair", "tv", "keyboard", "mouse", "clock"],
-        }
-    }
-
-    fn sides(self) -> [f64; 2] {
-        match self {
-            RoomType::LivingRoom => [4.0, 7.0],
-            RoomType::Bedroom => [3.2, 5.5],
-            RoomType::Kitchen => [3.2, 6.0],
-            RoomType::DiningRoom => [3.5, 6.5],
-            RoomType::Bathroom => [2.2, 3.5],
-            RoomType::Office => [3.0, 5.0],
+impl Room {
+    /// Generates a furnished room from a seed.
+    ///
+    /// With an asset library ([`FurnitureLibrary::assets`]) the room is a typed room (this
+    /// module's `generate`); otherwise the generic furnished room of
+    /// [`Room::generate_furnished`].
+    pub fn generate(seed: u64, library: &FurnitureLibrary, config: &RoomConfig) -> Result<Room> {
+        match &library.assets {
+            Some(assets) => {
+                config.validate()?;
+                generate(seed, assets, config)
+            }
+            None => Room::generate_furnished(seed, library, config),
         }
     }
 }

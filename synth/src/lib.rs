@@ -65,6 +65,7 @@ pub mod raster;
 pub mod render;
 pub mod rng;
 pub mod room;
+mod scene;
 pub mod sim_detector;
 #[cfg(feature = "proptest")]
 pub mod strategies;

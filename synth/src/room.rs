@@ -21,10 +21,81 @@ use rapier3d::pipeline::PhysicsWorld;
 
 use crate::error::{Result, SynthError, config_err};
 use crate::furniture::{FurnitureLibrary, FurnitureModel, Placement};
-pub use crate::layout::RoomType;
 use crate::material::Material;
 use crate::mesh::Mesh;
 use crate::rng::SynthRng;
+
+/// The kind of room built from an asset library (typed rooms: [`Room::generate`] with an asset library).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RoomType {
+    /// Couch facing a TV, low table, plants, clock.
+    LivingRoom,
+    /// Bed, night tables with small objects, clock.
+    Bedroom,
+    /// Fridge, oven, sink, counters with a microwave, a table with chairs, clock.
+    Kitchen,
+    /// A table with chairs and tableware, plants, clock.
+    DiningRoom,
+    /// Toilet, sink.
+    Bathroom,
+    /// Desk with chair, monitor, keyboard, mouse, laptop; clock.
+    Office,
+}
+
+impl RoomType {
+    /// Every type, in the order [`RoomType::from_seed`] draws from.
+    pub const ALL: [RoomType; 6] = [
+        RoomType::LivingRoom,
+        RoomType::Bedroom,
+        RoomType::Kitchen,
+        RoomType::DiningRoom,
+        RoomType::Bathroom,
+        RoomType::Office,
+    ];
+
+    /// The type of the room with this seed (uniform over [`RoomType::ALL`]).
+    pub fn from_seed(seed: u64) -> RoomType {
+        let mut rng = SynthRng::derive(seed, 7);
+        RoomType::ALL[rng.below(RoomType::ALL.len())]
+    }
+
+    /// Snake-case name (`living_room`).
+    pub fn name(self) -> &'static str {
+        match self {
+            RoomType::LivingRoom => "living_room",
+            RoomType::Bedroom => "bedroom",
+            RoomType::Kitchen => "kitchen",
+            RoomType::DiningRoom => "dining_room",
+            RoomType::Bathroom => "bathroom",
+            RoomType::Office => "office",
+        }
+    }
+
+    /// The categories every room of this type contains (when the library has them and the
+    /// room is at least its type's smallest size).
+    pub fn core_categories(self) -> &'static [&'static str] {
+        match self {
+            RoomType::LivingRoom => &["couch", "tv", "potted plant", "clock"],
+            RoomType::Bedroom => &["bed", "clock"],
+            RoomType::Kitchen => &["refrigerator", "oven", "sink", "clock"],
+            RoomType::DiningRoom => &["dining table", "chair", "clock"],
+            RoomType::Bathroom => &["toilet", "sink"],
+            RoomType::Office => &["dining table", "chair", "tv", "keyboard", "mouse", "clock"],
+        }
+    }
+
+    pub(crate) fn sides(self) -> [f64; 2] {
+        match self {
+            RoomType::LivingRoom => [4.0, 7.0],
+            RoomType::Bedroom => [3.2, 5.5],
+            RoomType::Kitchen => [3.2, 6.0],
+            RoomType::DiningRoom => [3.5, 6.5],
+            RoomType::Bathroom => [2.2, 3.5],
+            RoomType::Office => [3.0, 5.0],
+        }
+    }
+}
 
 /// Room generation parameters.
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -294,15 +365,14 @@ impl Room {
         ]
     }
 
-    /// Generates a furnished room from a seed.
-    ///
-    /// With an asset library ([`FurnitureLibrary::assets`]) the room is a typed room
-    /// (`layout::generate`); otherwise the generic furnished room below.
-    pub fn generate(seed: u64, library: &FurnitureLibrary, config: &RoomConfig) -> Result<Room> {
+    /// Generates the generic furnished room of `library`'s models from a seed (what
+    /// [`Room::generate`] builds when the library has no textured assets).
+    pub fn generate_furnished(
+        seed: u64,
+        library: &FurnitureLibrary,
+        config: &RoomConfig,
+    ) -> Result<Room> {
         config.validate()?;
-        if let Some(assets) = &library.assets {
-            return crate::layout::generate(seed, assets, config);
-        }
         if library.models.is_empty() {
             return Err(SynthError::Generation {
                 reason: "the furniture library is empty".into(),

@@ -4,13 +4,12 @@
 //! A family is everything ardet needs to know about one export format: the names the user
 //! writes for it, how its outputs are recognised, the input tensor it expects, how its raw
 //! outputs decode into [`Candidate`]s and its post-processing defaults. Each built-in family is
-//! one file under `families/`, listed once in [`FAMILIES`]; nothing else in the crate names a
+//! one file under `families/`, listed once in [`FAMILIES`](crate::FAMILIES); nothing else in the crate names a
 //! family.
 
 use crate::decode::{Candidate, TensorView, describe_outputs};
 use crate::error::{Error, Result};
-use crate::families::FAMILIES;
-use crate::input::InputSpec;
+use crate::input::{ElementType, InputSpec};
 use crate::nms::Postprocess;
 
 /// One detector family (an export format): names, recognition, preprocessing, decoding and
@@ -18,7 +17,7 @@ use crate::nms::Postprocess;
 ///
 /// Implementations are stateless descriptions (unit structs or constant parameters) living in
 /// a `static`, so every method takes `&self` and the trait is object safe: the registry is a
-/// `static` slice of `&dyn DetectorFamily` ([`FAMILIES`]) and [`OutputLayout`] is a copyable
+/// `static` slice of `&dyn DetectorFamily` ([`FAMILIES`](crate::FAMILIES)) and [`OutputLayout`] is a copyable
 /// handle to one entry. The crate docs walk through adding a family.
 pub trait DetectorFamily: Send + Sync + std::fmt::Debug {
     /// The canonical name, for messages and `--layout` (`ultralytics`, `yolox`, `tf-ssd`).
@@ -132,7 +131,7 @@ impl<'b, 'a> BoundOutputs<'b, 'a> {
 }
 
 /// How a model's outputs are laid out, i.e. which [`DetectorFamily`] reads them: a copyable
-/// handle to a family, usually an entry of [`FAMILIES`].
+/// handle to a family, usually an entry of [`FAMILIES`](crate::FAMILIES).
 ///
 /// The built-in families have constants ([`OutputLayout::Ultralytics`],
 /// [`OutputLayout::YOLOX`], [`OutputLayout::TfSsd`]); any registered family is reached by name
@@ -146,7 +145,7 @@ pub struct OutputLayout {
 
 impl OutputLayout {
     /// A handle to `family` (a registered one, or one of the caller's own for
-    /// [`crate::DecoderBinding::bind`]; only [`FAMILIES`] take part in the automatic choice and
+    /// [`crate::DecoderBinding::bind`]; only [`FAMILIES`](crate::FAMILIES) take part in the automatic choice and
     /// in parsing).
     pub const fn new(family: &'static dyn DetectorFamily) -> Self {
         OutputLayout { family }
@@ -161,11 +160,6 @@ impl OutputLayout {
     /// ([`DetectorFamily::name`]).
     pub fn name(&self) -> &'static str {
         self.family.name()
-    }
-
-    /// Every registered family, in registry order.
-    pub fn registered() -> impl Iterator<Item = OutputLayout> {
-        FAMILIES.iter().map(|&f| OutputLayout::new(f))
     }
 }
 
@@ -183,28 +177,32 @@ impl std::fmt::Debug for OutputLayout {
     }
 }
 
-impl std::str::FromStr for OutputLayout {
-    type Err = Error;
-
-    /// Parses a registered family's name or alias (`ultralytics`, `yolov8`, `yolo11`, `yolox`,
-    /// `tf-ssd`, `ssd`).
-    fn from_str(s: &str) -> Result<Self> {
-        OutputLayout::registered()
-            .find(|l| l.name() == s || l.family.aliases().contains(&s))
-            .ok_or_else(|| Error::InvalidConfig {
-                field: "output layout".into(),
-                reason: format!("unknown layout {s:?} (expected {})", expected_names()),
-            })
+impl InputSpec {
+    /// The usual preprocessing of a model family ([`crate::DetectorFamily::input_spec`]; DESIGN
+    /// is silent, these follow each family's reference export: [`InputSpec::yolox`],
+    /// [`InputSpec::ultralytics`], [`InputSpec::tf_ssd`]), for the tensor size, layout and
+    /// element type the model declares.
+    pub fn for_layout(
+        output: &OutputLayout,
+        width: u32,
+        height: u32,
+        layout: ardet_orient::Layout,
+        element: ElementType,
+    ) -> Self {
+        let mut spec = output.family().input_spec(width, height);
+        spec.tensor.layout = layout;
+        spec.element = element;
+        spec
     }
 }
 
-/// The canonical names of the registry, `a, b or c`.
-fn expected_names() -> String {
-    let names: Vec<&str> = FAMILIES.iter().map(|f| f.name()).collect();
-    match names.split_last() {
-        None => String::new(),
-        Some((last, [])) => (*last).to_owned(),
-        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+impl Postprocess {
+    /// Each layout's usual settings ([`crate::DetectorFamily::postprocess`]; DESIGN is silent,
+    /// these are the decodes its reference exports document). The built-in families: YOLOX
+    /// score > 0.1, class-agnostic NMS at IoU 0.45; Ultralytics score > 0.25, class-aware NMS
+    /// at IoU 0.7; TF-OD-API SSD score > 0.3 (the graph already ran NMS). All keep the top 10.
+    pub fn for_layout(layout: &OutputLayout) -> Self {
+        layout.family().postprocess()
     }
 }
 

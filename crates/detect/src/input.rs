@@ -10,7 +10,6 @@ use ardet_orient::{Letterbox, LetterboxRounding, PixelRect, Placement, TensorSpe
 use nalgebra::{Affine2, Matrix3};
 
 use crate::error::{Error, Result};
-use crate::family::OutputLayout;
 
 /// The tensor's element type.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -48,23 +47,6 @@ pub struct InputSpec {
 }
 
 impl InputSpec {
-    /// The usual preprocessing of a model family ([`crate::DetectorFamily::input_spec`]; DESIGN
-    /// is silent, these follow each family's reference export: [`InputSpec::yolox`],
-    /// [`InputSpec::ultralytics`], [`InputSpec::tf_ssd`]), for the tensor size, layout and
-    /// element type the model declares.
-    pub fn for_layout(
-        output: &OutputLayout,
-        width: u32,
-        height: u32,
-        layout: ardet_orient::Layout,
-        element: ElementType,
-    ) -> Self {
-        let mut spec = output.family().input_spec(width, height);
-        spec.tensor.layout = layout;
-        spec.element = element;
-        spec
-    }
-
     /// Number of tensor elements, `3·W·H`.
     pub fn len(&self) -> usize {
         self.tensor.len().unwrap_or(0)
@@ -140,6 +122,7 @@ impl InputSpec {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::family::OutputLayout;
 
     #[test]
     fn family_presets_follow_the_model_readme() {

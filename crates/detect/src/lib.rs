@@ -205,6 +205,7 @@
 //! ```
 #![deny(missing_docs)]
 
+mod binding;
 mod decode;
 mod error;
 mod families;
@@ -218,7 +219,8 @@ mod resize;
 #[cfg(feature = "onnx")]
 mod runtime;
 
-pub use decode::{COCO_CLASSES, Candidate, DecoderBinding, TensorView, describe_outputs};
+pub use binding::DecoderBinding;
+pub use decode::{COCO_CLASSES, Candidate, TensorView, describe_outputs};
 pub use error::{Error, Result};
 pub use families::FAMILIES;
 pub use families::tf_ssd::{SsdOutputs, decode_tf_ssd};

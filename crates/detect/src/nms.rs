@@ -2,7 +2,6 @@
 
 use crate::decode::Candidate;
 use crate::error::{Error, Result};
-use crate::family::OutputLayout;
 
 /// Greedy non-maximum suppression settings.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -28,14 +27,6 @@ pub struct Postprocess {
 pub const PAPER_TOP_K: usize = 10;
 
 impl Postprocess {
-    /// Each layout's usual settings ([`crate::DetectorFamily::postprocess`]; DESIGN is silent,
-    /// these are the decodes its reference exports document). The built-in families: YOLOX
-    /// score > 0.1, class-agnostic NMS at IoU 0.45; Ultralytics score > 0.25, class-aware NMS
-    /// at IoU 0.7; TF-OD-API SSD score > 0.3 (the graph already ran NMS). All keep the top 10.
-    pub fn for_layout(layout: &OutputLayout) -> Self {
-        layout.family().postprocess()
-    }
-
     /// Rejects a threshold outside `[0, 1]` (or NaN) and an IoU threshold outside `[0, 1]`.
     pub fn validate(&self) -> Result<()> {
         if !(0.0..=1.0).contains(&self.score_threshold) {
@@ -93,6 +84,7 @@ pub fn suppress(
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::family::OutputLayout;
     use ardet_core::Category;
     use proptest::prelude::*;
 

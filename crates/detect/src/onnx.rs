@@ -7,7 +7,8 @@ use ort::session::Session;
 use ort::session::builder::GraphOptimizationLevel;
 use ort::value::{TensorElementType, TensorRef, ValueType};
 
-use crate::decode::{Candidate, DecoderBinding, TensorView};
+use crate::binding::DecoderBinding;
+use crate::decode::{Candidate, TensorView};
 use crate::error::{Error, Result};
 use crate::family::OutputLayout;
 use crate::input::{ElementType, InputSpec};

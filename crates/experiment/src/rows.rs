@@ -13,7 +13,6 @@ use indicatif::{ProgressBar, ProgressStyle};
 use rayon::prelude::*;
 
 use crate::detection_pass::detect_session;
-use crate::scoring::image_id;
 use crate::setup::{AblationSetup, RowSpec};
 
 /// The detections of one configuration over all sessions.
@@ -42,6 +41,11 @@ pub struct DetectionDetail {
     pub p_l: f64,
     /// `(D_w, D_h)` in metres and the number of points (or depth pixels) behind it.
     pub size: Option<([f64; 2], usize)>,
+}
+
+/// Global COCO image id of frame `frame` of session `session`.
+pub fn image_id(session: usize, frame: u64) -> i64 {
+    (session as i64) * 100_000 + frame as i64
 }
 
 /// Runs one configuration over one session on cached detections; one output per frame.

@@ -12,12 +12,7 @@ use ardet_eval::{CocoAnnotation, CocoCategory, CocoDetection, CocoImage, CocoIns
 use ardet_session::{FrameGt, Session};
 use rayon::prelude::*;
 
-use crate::rows::RowResult;
-
-/// Global COCO image id of frame `frame` of session `session`.
-pub fn image_id(session: usize, frame: u64) -> i64 {
-    (session as i64) * 100_000 + frame as i64
-}
+use crate::rows::{RowResult, image_id};
 
 /// The ground truth of one view of all sessions as one COCO data set (image ids from
 /// [`image_id`]).

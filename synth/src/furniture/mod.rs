@@ -11,6 +11,7 @@
 // `loader` (reading a furniture folder: manifest, OBJ through tobj, validation).
 mod builders;
 mod catalogue;
+mod library;
 mod loader;
 
 use std::path::{Path, PathBuf};
@@ -20,6 +21,7 @@ use ardet_core::Category;
 use serde::{Deserialize, Serialize};
 
 pub use catalogue::{CATALOG, CatalogEntry};
+pub use library::FurnitureLibrary;
 pub use loader::{MANIFEST_VERSION, Manifest, ManifestEntry, category_from_stem};
 
 use crate::error::{Result, SynthError, io_err};
@@ -65,16 +67,6 @@ pub struct FurnitureModel {
     pub size: SizeDistribution,
 }
 
-/// A set of furniture models.
-#[derive(Debug, Clone, Default)]
-pub struct FurnitureLibrary {
-    /// The models, in manifest (or sorted file-name) order.
-    pub models: Vec<FurnitureModel>,
-    /// A textured asset library ([`crate::assets`]): when set, rooms are typed rooms built
-    /// from it (the typed-room layout (`layout`)) and `models` holds its models' furniture entries.
-    pub assets: Option<Arc<crate::assets::AssetLibrary>>,
-}
-
 /// The shipped fixture folder, `fixtures/furniture/` of this repository.
 pub fn fixture_dir() -> PathBuf {
     PathBuf::from(concat!(
@@ -116,51 +108,6 @@ pub fn write_fixtures(dir: &Path) -> Result<Vec<PathBuf>> {
     std::fs::write(&path, format!("{header}{text}")).map_err(io_err(&path))?;
     written.push(path);
     Ok(written)
-}
-
-impl FurnitureLibrary {
-    /// The shipped catalogue built in memory (the same geometry as the fixture files, without
-    /// the OBJ round trip).
-    pub fn builtin() -> Self {
-        FurnitureLibrary {
-            models: CATALOG
-                .iter()
-                .map(|e| FurnitureModel {
-                    name: e.stem.to_owned(),
-                    category: e.coco_category(),
-                    placement: e.placement,
-                    support: e.support,
-                    mesh: Arc::new(e.mesh()),
-                    size: e.size(),
-                })
-                .collect(),
-            assets: None,
-        }
-    }
-
-    /// Loads a folder of OBJ files through `tobj`. With a `manifest.toml`, exactly the files it
-    /// lists; without, every `*.obj` (sorted by name) with its category from the file stem
-    /// (`dining_table_2.obj` → "dining table": trailing digits dropped, `_` and `-` as spaces;
-    /// a stem that is no COCO name is clutter).
-    pub fn load_dir(dir: &Path) -> Result<Self> {
-        loader::load_dir(dir)
-    }
-
-    /// A library of textured assets ([`crate::assets::AssetLibrary::load`]) for typed rooms.
-    pub fn from_assets(assets: crate::assets::AssetLibrary) -> Self {
-        FurnitureLibrary {
-            models: assets.models.iter().map(|m| m.furniture.clone()).collect(),
-            assets: Some(Arc::new(assets)),
-        }
-    }
-
-    /// The distinct COCO categories in the library, sorted by COCO id.
-    pub fn categories(&self) -> Vec<Category> {
-        let mut c: Vec<Category> = self.models.iter().filter_map(|m| m.category).collect();
-        c.sort_by_key(|c| c.coco_id());
-        c.dedup();
-        c
-    }
 }
 
 #[cfg(test)]

@@ -86,8 +86,8 @@ use serde::{Deserialize, Serialize};
 
 use self::light::LightSetup;
 use self::vis::{Pinhole, VisBuffer};
-use crate::raster::{Scene, pattern};
 use crate::rng::mix64;
+use crate::scene::{Scene, pattern};
 
 /// Exposure control.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]

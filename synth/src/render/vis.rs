@@ -7,7 +7,7 @@ use nalgebra::{Isometry3, Point3};
 
 use super::texture::cutout_keeps;
 use crate::material::Texture;
-use crate::raster::{NEAR_M, Scene};
+use crate::scene::{NEAR_M, Scene, SceneMesh};
 
 /// A per-triangle alpha cut-out: the vertices' texture coordinates, texture and threshold.
 #[derive(Clone, Copy, Debug)]
@@ -242,5 +242,20 @@ impl VisBuffer {
             });
             self.draw(sx, sy, q, q, mesh, ti, k.as_ref());
         }
+    }
+}
+
+impl SceneMesh {
+    /// The alpha cut-out of triangle `ti`, if its material has one.
+    #[inline]
+    pub(crate) fn cutout(&self, ti: usize) -> Option<Cutout<'_>> {
+        let s = self.surface.as_ref().filter(|s| s.has_cutout)?;
+        let (tex, cutoff) = s.material(ti)?.cutout()?;
+        let t = self.triangles[ti];
+        Some(Cutout {
+            uv: t.map(|i| s.uvs[i as usize]),
+            tex,
+            cutoff,
+        })
     }
 }

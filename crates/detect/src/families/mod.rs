@@ -3,7 +3,8 @@
 //! One file per family, each a type implementing [`DetectorFamily`]. Adding a family is a new
 //! file here, its `mod` line and its entry in [`FAMILIES`] (see the crate docs).
 
-use crate::family::DetectorFamily;
+use crate::error::{Error, Result};
+use crate::family::{DetectorFamily, OutputLayout};
 
 pub(crate) mod tf_ssd;
 pub(crate) mod ultralytics;
@@ -19,3 +20,35 @@ pub static FAMILIES: &[&dyn DetectorFamily] = &[
     &yolox::Yolox::DEFAULT,
     &tf_ssd::TfSsd,
 ];
+
+impl OutputLayout {
+    /// Every registered family, in registry order.
+    pub fn registered() -> impl Iterator<Item = OutputLayout> {
+        FAMILIES.iter().map(|&f| OutputLayout::new(f))
+    }
+}
+
+impl std::str::FromStr for OutputLayout {
+    type Err = Error;
+
+    /// Parses a registered family's name or alias (`ultralytics`, `yolov8`, `yolo11`, `yolox`,
+    /// `tf-ssd`, `ssd`).
+    fn from_str(s: &str) -> Result<Self> {
+        OutputLayout::registered()
+            .find(|l| l.name() == s || l.family().aliases().contains(&s))
+            .ok_or_else(|| Error::InvalidConfig {
+                field: "output layout".into(),
+                reason: format!("unknown layout {s:?} (expected {})", expected_names()),
+            })
+    }
+}
+
+/// The canonical names of the registry, `a, b or c`.
+fn expected_names() -> String {
+    let names: Vec<&str> = FAMILIES.iter().map(|f| f.name()).collect();
+    match names.split_last() {
+        None => String::new(),
+        Some((last, [])) => (*last).to_owned(),
+        Some((last, rest)) => format!("{} or {last}", rest.join(", ")),
+    }
+}

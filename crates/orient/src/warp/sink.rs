@@ -6,9 +6,6 @@ use std::ops::Range;
 
 use crate::tensor::TensorSpec;
 
-#[cfg(target_arch = "x86_64")]
-use super::x86::{PlanarRow, VectorRow};
-
 /// Where one output row goes.
 pub(super) trait RowSink {
     /// Pad columns `range`.
@@ -129,4 +126,24 @@ impl RowSink for Rgb8<'_> {
     fn vector(&mut self) -> VectorRow<'_> {
         VectorRow::Rgb8(self.row)
     }
+}
+
+#[cfg(target_arch = "x86_64")]
+/// A row as the vector kernels write it (see [`RowSink::vector`]).
+pub(super) enum VectorRow<'a> {
+    /// Interleaved RGB8: [`store_rgb8`].
+    Rgb8(&'a mut [u8]),
+    /// NCHW planes, normalised in registers: [`PlanarRow::store`].
+    Planar(PlanarRow<'a>),
+    /// Column by column through [`RowSink::put`].
+    Pixels,
+}
+
+#[cfg(target_arch = "x86_64")]
+/// One row of each NCHW plane, indexed by source channel, for the vector kernels.
+pub(super) struct PlanarRow<'a> {
+    pub(super) r: &'a mut [f32],
+    pub(super) g: &'a mut [f32],
+    pub(super) b: &'a mut [f32],
+    pub(super) norm: &'a Norm,
 }

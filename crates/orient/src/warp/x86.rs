@@ -14,7 +14,7 @@ use std::arch::x86_64::{
 use std::ops::Range;
 
 use super::plan::{FRAC_BITS, ROUND, Span, WEIGHT_BITS, WEIGHT_SHIFT};
-use super::sink::{Norm, RowSink};
+use super::sink::{Norm, PlanarRow, RowSink, VectorRow};
 
 /// Bytes past `o + stride` (`o` a column's top-left tap offset) that the vector kernels may
 /// read: 8-byte loads at `o + stride` and (SSE2) `o + stride + 3`.
@@ -215,16 +215,6 @@ impl Span<'_> {
     }
 }
 
-/// A row as the vector kernels write it (see [`RowSink::vector`]).
-pub(super) enum VectorRow<'a> {
-    /// Interleaved RGB8: [`store_rgb8`].
-    Rgb8(&'a mut [u8]),
-    /// NCHW planes, normalised in registers: [`PlanarRow::store`].
-    Planar(PlanarRow<'a>),
-    /// Column by column through [`RowSink::put`].
-    Pixels,
-}
-
 impl Norm {
     /// The operands broadcast to four lanes.
     #[target_feature(enable = "sse2")]
@@ -242,14 +232,6 @@ struct NormSse2 {
     scale: __m128,
     mean: [__m128; 3],
     std: [__m128; 3],
-}
-
-/// One row of each NCHW plane, indexed by source channel, for the vector kernels.
-pub(super) struct PlanarRow<'a> {
-    pub(super) r: &'a mut [f32],
-    pub(super) g: &'a mut [f32],
-    pub(super) b: &'a mut [f32],
-    pub(super) norm: &'a Norm,
 }
 
 impl PlanarRow<'_> {
