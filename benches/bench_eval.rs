@@ -1,4 +1,4 @@
-//! COCO bbox evaluation (DESIGN §7) of a 2,000-image synthetic set.
+//! COCO bbox evaluation (spec §7) of a 2,000-image synthetic set.
 //!
 //! `cargo bench -p ardet-benches --bench bench_eval -- --warm-up-time 1 --measurement-time 3`
 //!

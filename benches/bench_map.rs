@@ -1,11 +1,11 @@
-//! The online semantic map (DESIGN §5.3, §8): one frame of 10 detections against a map of 2,000
+//! The online semantic map (spec §5.3, §8): one frame of 10 detections against a map of 2,000
 //! superpoints (the paper workload), and the per-detection cost from 1e3 to 1e6 superpoints at
-//! constant spatial density (DESIGN §8: it must stay flat).
+//! constant spatial density (spec §8: it must stay flat).
 //!
 //! `cargo bench -p ardet-benches --bench bench_map -- --warm-up-time 1 --measurement-time 3`
 //!
 //! Workload: superpoints on a cubic lattice of 0.5 m pitch (one per 0.125 m³), built through
-//! `observe_frame` itself with the chair range of DESIGN §5.2's example (minScale 0.35 m,
+//! `observe_frame` itself with the chair range of spec §5.2's example (minScale 0.35 m,
 //! maxScale 1.3 m: ~70 superpoints in each `S_in`). Queries are jittered lattice points, each
 //! seen from about 2 m along +z: every query lands within minScale of a superpoint and comes
 //! within a few degrees of its view at the same scale, so the map keeps its size and shape while

@@ -1,4 +1,4 @@
-//! Orientation correction at the paper workload (DESIGN §8): a 640x480 RGB frame warped into a
+//! Orientation correction at the paper workload (spec §8): a 640x480 RGB frame warped into a
 //! 300x300 detector input in one pass, the upright view, and the roll from gravity.
 //!
 //! `cargo bench -p ardet-benches --bench bench_orient -- --warm-up-time 1 --measurement-time 3`

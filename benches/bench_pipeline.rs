@@ -1,4 +1,4 @@
-//! The whole per-frame cost of the paper's pipeline except the DNN itself (DESIGN §8): the
+//! The whole per-frame cost of the paper's pipeline except the DNN itself (spec §8): the
 //! orientation stage, the fused warp of a 640x480 RGB frame into a 300x300 detector tensor, the
 //! scale filter on 10 detections and 300 points, the semantic map with 2,000 superpoints, and
 //! the fuser — at the paper's workload, on a frame rolled by 30°.
@@ -85,7 +85,7 @@ fn bench_pipeline(c: &mut Criterion) {
         .map(|(i, c)| {
             let p = upright
                 .intrinsics
-                .project(&(upright.world_from_camera.inverse() * (pose * c)))
+                .project(&(upright.world_from_virtual.inverse() * (pose * c)))
                 .expect("in front");
             let half = 0.3 * upright.intrinsics.fx / c.z;
             Detection {
@@ -103,7 +103,10 @@ fn bench_pipeline(c: &mut Criterion) {
     // 2,000 superpoints elsewhere in the room (a 0.8 m lattice behind the camera), plus the
     // ones the benchmark frame itself creates on its first run.
     let mut p_map = Vec::new();
-    let map = pipeline.map.as_mut().expect("the paper preset runs the map");
+    let map = pipeline
+        .map
+        .as_mut()
+        .expect("the paper preset runs the map");
     for i in 0..2000 {
         let loc = Point3::new(
             (i % 20) as f64 * 0.8 - 8.0,
@@ -121,11 +124,11 @@ fn bench_pipeline(c: &mut Criterion) {
             }),
         };
         map.observe_frame(
-                &MapContext::new(0, loc + Vector3::new(0.0, 0.0, 2.0)),
-                &[observation],
-                &mut p_map,
-            )
-            .expect("valid observation");
+            &MapContext::new(0, loc + Vector3::new(0.0, 0.0, 2.0)),
+            &[observation],
+            &mut p_map,
+        )
+        .expect("valid observation");
     }
 
     let view = ImageView::rgb8(&image, 640, 480).expect("valid image");

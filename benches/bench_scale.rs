@@ -1,4 +1,4 @@
-//! The scale filter (DESIGN §5.2, §8) and the fuser (DESIGN §5.4) at the paper workload.
+//! The scale filter (spec §5.2, §8) and the fuser (spec §5.4) at the paper workload.
 //!
 //! `cargo bench -p ardet-benches --bench bench_scale -- --warm-up-time 1 --measurement-time 3`
 //!

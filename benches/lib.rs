@@ -1,4 +1,4 @@
-//! Shared workloads for ardet's criterion benchmarks (the paper workload of DESIGN §8), also
+//! Shared workloads for ardet's criterion benchmarks (the paper workload of spec §8), also
 //! used by the tests that make claims about the same hot path (no allocation per frame).
 
 use ardet_core::{DetectContext, Detection, Detector, Error, StageKind};

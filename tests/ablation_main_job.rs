@@ -1,6 +1,6 @@
 //! The main job end to end: `ardet ablation` on small synthetic sessions prints both tables
 //! with every row, writes the results, the plots and the per-row COCO files, and writes the
-//! same bytes with 1 and 2 threads (DESIGN §6: deterministic whatever the thread count).
+//! same bytes with 1 and 2 threads (spec §6: deterministic whatever the thread count).
 
 use std::collections::BTreeMap;
 use std::path::Path;
@@ -41,7 +41,7 @@ fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
             if path.is_dir() {
                 stack.push(path);
             } else if path.file_name().is_some_and(|n| n == ".ardet-output") {
-                // The marker of a committed output folder (crates/cli/src/output.rs), not an
+                // The marker of a committed output folder (crates/experiment/src/output.rs), not an
                 // output of the ablation.
                 continue;
             } else {

@@ -83,7 +83,7 @@ fn the_paper_pipeline_allocates_nothing_per_frame_after_warm_up() {
     for (i, c) in centres.iter().enumerate() {
         let p = upright
             .intrinsics
-            .project(&(upright.world_from_camera.inverse() * (pose * c)))
+            .project(&(upright.world_from_virtual.inverse() * (pose * c)))
             .unwrap();
         detector.boxes.push(Detection {
             bbox: BBox::new(p.x - 25.0, p.y - 40.0, p.x + 25.0, p.y + 40.0).unwrap(),

@@ -1,7 +1,7 @@
 //! Invariants of the whole paper pipeline on arbitrary posed frames and noisy detections, drawn
 //! with `ardet-synth`'s proptest strategies (feature `proptest`): it never fails on valid input,
 //! and every factor stays in its range — p_scale ∈ {0.5, 1} (Eq. 2), 0.5 ≤ p_map < 1 (Eq. 8),
-//! p = p_scale · p_map · p_l ≤ p_l (Eq. 10).
+//! p = p_scale · p_map · p_l ≤ p_l (Eq. 9).
 
 use ardet::core::{DetectContext, Detection, Detector};
 use ardet::paper::{Modules, PaperConfig, paper_pipeline};

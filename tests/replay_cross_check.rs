@@ -1,6 +1,6 @@
-//! `ardet replay` agrees with an independent Python implementation of DESIGN §5.2's size test
+//! `ardet replay` agrees with an independent Python implementation of spec §5.2's size test
 //! and §5.3's semantic map (`reference/semantic_map_reference.py`, plain Python written from
-//! DESIGN's text) on seeded random streams: every factor to 1e-9.
+//! the spec's text) on seeded random streams: every factor to 1e-9.
 //!
 //! The streams cluster locations so superpoints merge, mix labels (by COCO name and by id),
 //! drop `loc` or `size`, come close to the camera (`d < 1 m`, negative scales), repeat exact

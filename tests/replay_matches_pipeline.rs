@@ -29,7 +29,7 @@ impl Detector for RandomBoxes {
         out: &mut Vec<Detection>,
     ) -> ardet::core::Result<()> {
         let k = ctx.upright.intrinsics;
-        let camera_from_world = ctx.upright.world_from_camera.inverse();
+        let camera_from_world = ctx.upright.world_from_virtual.inverse();
         for object in &self.objects {
             let Some(p) = k.project(&(camera_from_world * object)) else {
                 continue;

@@ -68,7 +68,7 @@ proptest! {
         let on_rect = |a: f64, b: f64| middle + side * (a * width) + up * (b * height);
         let frame = ArFrame::new(k(), pose, Gravity::arcore_world());
         let upright = GravityOrientation::new(OrientConfig::default()).upright(&frame).unwrap();
-        let camera_from_world = upright.world_from_camera.inverse();
+        let camera_from_world = upright.world_from_virtual.inverse();
         let corners: Vec<Point3<f64>> = [(-0.5, -0.5), (0.5, -0.5), (-0.5, 0.5), (0.5, 0.5)]
             .iter()
             .map(|&(a, b)| camera_from_world * on_rect(a, b))
@@ -130,7 +130,7 @@ proptest! {
         let g = out[0].geometry.expect("depth pixels in the box");
         // The central region (60 x 40 upright px) covers about 15 x 10 depth pixels.
         prop_assert!(g.n_points >= 100, "{} depth pixels", g.n_points);
-        let loc_in_camera = upright.world_from_camera.inverse() * g.loc;
+        let loc_in_camera = upright.world_from_virtual.inverse() * g.loc;
         prop_assert!((loc_in_camera.z - depth_m).abs() < 1e-6);
         // Eq. 1 with d = z: 120 px / f' · z, 80 px / f' · z.
         let f = upright.intrinsics.fx;

@@ -59,7 +59,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             r.render_within(
                 &scene,
                 &up.intrinsics,
-                &up.world_from_camera,
+                &up.world_from_virtual,
                 &up.original_from_upright,
                 (k.width, k.height),
             );

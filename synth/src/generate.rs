@@ -58,7 +58,7 @@ impl FurnitureSource {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct RenderConfig {
-    /// Image width, pixels (DESIGN §6: 640 by default).
+    /// Image width, pixels (spec §6: 640 by default).
     pub width: u32,
     /// Image height, pixels (480 by default).
     pub height: u32,
@@ -340,7 +340,7 @@ pub fn generate_session_with(
         renderer.render_within(
             &scene,
             &up.intrinsics,
-            &up.world_from_camera,
+            &up.world_from_virtual,
             &up.original_from_upright,
             (k.width, k.height),
         );

@@ -1,6 +1,6 @@
 //! # ardet-synth
 //!
-//! Deterministic synthetic AR sessions (DESIGN §6): the data set the ablation, the property
+//! Deterministic synthetic AR sessions (spec §6): the data set the ablation, the property
 //! tests and the benchmarks run on. One session is
 //!
 //! 1. a room ([`room`]): floor, ceiling and walls with 3–9 m sides, furniture from OBJ meshes
@@ -30,7 +30,7 @@
 //! is single-threaded with a fixed step count, and [`generate::generate_dataset`] derives one
 //! seed per room, so the bytes do not depend on the thread count.
 //!
-//! Where DESIGN.md is silent, the choices are documented on the items: the hold-mode ↔ roll
+//! Where the paper is silent, the choices are documented on the items: the hold-mode ↔ roll
 //! mapping ([`trajectory`]), upright GT restricted to pixels the original camera saw
 //! ([`raster::Renderer::render_within`]), `visible_fraction` excluding truncation
 //! ([`groundtruth::instances`]), COCO image id = frame index and pose serialisation as

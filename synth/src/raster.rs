@@ -9,7 +9,7 @@
 //! such materials take exactly the old path.
 //!
 //! Sampling: a pixel `(px, py)` is covered when its centre `(px + 0.5, py + 0.5)` lies inside
-//! or on the projected triangle (DESIGN §3's pixel convention). Depth is the camera-frame z,
+//! or on the projected triangle (spec §3's pixel convention). Depth is the camera-frame z,
 //! interpolated perspective-correctly (1/z is affine in screen space). Triangles are clipped
 //! against the near plane [`NEAR_M`] and drawn double-sided (user meshes have any winding).
 
@@ -560,7 +560,7 @@ mod tests {
         r.render_within(
             &scene,
             &up.intrinsics,
-            &up.world_from_camera,
+            &up.world_from_virtual,
             &up.original_from_upright,
             (100, 100),
         );

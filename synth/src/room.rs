@@ -101,7 +101,7 @@ impl RoomType {
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct RoomConfig {
-    /// Range of the floor's side lengths `[min, max]`, metres (DESIGN §6: 3–9 m).
+    /// Range of the floor's side lengths `[min, max]`, metres (spec §6: 3–9 m).
     pub side_m: [f64; 2],
     /// Range of the ceiling height, metres (2.5–3.0 m: residential ceilings).
     pub height_m: [f64; 2],

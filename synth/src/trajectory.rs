@@ -32,11 +32,11 @@ pub const HOLD_MODES: [HoldMode; 4] = [
 #[derive(Debug, Clone, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default)]
 pub struct TrajectoryConfig {
-    /// Range of the number of frames `[min, max]` (DESIGN §6: 60–120).
+    /// Range of the number of frames `[min, max]` (spec §6: 60–120).
     pub frames: [usize; 2],
-    /// Frame rate, frames per second (DESIGN §6: 1 fps, like the paper's sampled sessions).
+    /// Frame rate, frames per second (spec §6: 1 fps, like the paper's sampled sessions).
     pub fps: f64,
-    /// Range of the user's eye height, metres (DESIGN §6: 1.2–1.7 m, seated to standing).
+    /// Range of the user's eye height, metres (spec §6: 1.2–1.7 m, seated to standing).
     pub eye_height_m: [f64; 2],
     /// Slow eye-height variation (amplitude), metres: people crouch a little and straighten.
     pub eye_height_wobble_m: f64,

@@ -36,7 +36,7 @@ pub struct VioConfig {
     /// Gravity sensor tilt noise (sd per axis), degrees (0.3: Android `TYPE_GRAVITY` and ARKit
     /// gravity are accurate to a few tenths of a degree).
     pub gravity_noise_deg: f64,
-    /// Range of the number of points per frame (DESIGN §6: 100–500; ARCore returns a few
+    /// Range of the number of points per frame (spec §6: 100–500; ARCore returns a few
     /// hundred feature points per frame).
     pub points_per_frame: [usize; 2],
     /// Point noise sd as a fraction of depth (0.01: 1 cm at 1 m, stereo-from-motion depth

@@ -1,6 +1,6 @@
 #!/usr/bin/env python3
-"""Independent reference of `ardet replay` (DESIGN.md §5.2's size test and §5.3's online
-semantic map, paper §3.3 Alg. 1), written from DESIGN's text in plain Python (no numpy) so the
+"""Independent reference of `ardet replay` (spec §5.2's size test and §5.3's online
+semantic map, paper §3.3 Alg. 1), written from the spec's text in plain Python (no numpy) so the
 Rust implementation can be cross-checked against it (tests/replay_cross_check.rs).
 
     semantic_map_reference.py --scale-db DB.toml [FILE|-]
@@ -11,7 +11,7 @@ Input: JSON lines, one frame each:
 Output: one line per detection, in input order:
     {"frame":i,"det":j,"label":name,"p_l":...,"p_scale":...,"p_map":...,"p":...}
 
-Conventions shared with the Rust side (DESIGN is silent on them): frames and detections count
+Conventions shared with the Rust side (the paper is silent on them): frames and detections count
 from 0, blank lines are skipped, a detection has geometry only when both `loc` and `size` are
 given, `p = p_scale * p_map * p_l`.
 """

@@ -124,16 +124,16 @@ fn check_upright(frame: &ArFrame<'_>, up: &UprightView) -> Result<(), String> {
     up.intrinsics
         .validate()
         .map_err(|e| format!("virtual intrinsics: {e}"))?;
-    let centre_shift = (up.world_from_camera.translation.vector
+    let centre_shift = (up.world_from_virtual.translation.vector
         - frame.world_from_camera.translation.vector)
         .norm();
     if centre_shift > 1e-9 * (1.0 + frame.world_from_camera.translation.vector.norm()) {
         return Err(format!("the virtual camera moved by {centre_shift} m"));
     }
-    // DESIGN §5.1: the virtual camera is the original rotated by θ about its optical axis,
+    // spec §5.1: the virtual camera is the original rotated by θ about its optical axis,
     // `virtual_from_camera = Rz(θ)`.
     let camera_from_virtual =
-        frame.world_from_camera.rotation.inverse() * up.world_from_camera.rotation;
+        frame.world_from_camera.rotation.inverse() * up.world_from_virtual.rotation;
     let expected = UnitQuaternion::from_axis_angle(&Vector3::z_axis(), -up.roll_rad);
     let off = camera_from_virtual.angle_to(&expected);
     if off.is_nan() || off >= 1e-9 {
@@ -148,7 +148,7 @@ fn check_upright(frame: &ArFrame<'_>, up: &UprightView) -> Result<(), String> {
             "original_from_upright · upright_from_original is off identity by {error}"
         ));
     }
-    let virtual_from_world = up.world_from_camera.inverse();
+    let virtual_from_world = up.world_from_virtual.inverse();
     let camera_from_world = frame.world_from_camera.inverse();
     for p in frame.points_in_world {
         let (Some(original), Some(virtual_px)) = (

@@ -2,7 +2,7 @@
 //! online semantic map (§3.3) and the final score (§3.4), each switchable for the ablation rows
 //! of the paper's Tables 1 and 2 (SSD, OC+SSD, SF+OC+SSD, OSM+OC+SSD, ALL, and SF+SSD, OSM+SSD).
 //!
-//! Switching a stage off makes it contribute 1.0, as DESIGN §4 says, with one subtlety: the map
+//! Switching a stage off makes it contribute 1.0, as spec §4 says, with one subtlety: the map
 //! needs each detection's `loc`, which the scale filter measures, so with SF off and OSM on the
 //! filter still measures geometry but never penalises (`apply_penalty = false`).
 
@@ -82,7 +82,7 @@ impl Default for Modules {
     }
 }
 
-/// Everything the paper preset needs, with DESIGN's defaults.
+/// Everything the paper preset needs, with the spec's defaults.
 #[derive(Debug, Clone)]
 pub struct PaperConfig {
     /// Which modules run.
@@ -208,6 +208,45 @@ mod tests {
     use ardet_core::{
         ArFrame, BBox, Category, DetectContext, Detection, Gravity, Intrinsics, Result,
     };
+
+    #[test]
+    fn contradicting_config_fields_are_refused_not_overridden() {
+        let mut config = PaperConfig::default();
+        config.scale_filter.apply_penalty = false;
+        let e = paper_pipeline((), config).err().map(|e| e.to_string());
+        assert!(
+            e.as_deref()
+                .is_some_and(|e| e.contains("scale_filter.apply_penalty")),
+            "{e:?}"
+        );
+        let mut config = PaperConfig::default();
+        let mut table = ardet_core::ScaleTable::new();
+        let chair = Category::from_name("chair").expect("COCO");
+        table.insert(
+            chair,
+            ardet_core::ScaleRange::new([0.1, 0.2], [0.1, 0.2]).expect("valid"),
+        );
+        config.map.scales = table;
+        let e = paper_pipeline((), config).err().map(|e| e.to_string());
+        assert!(
+            e.as_deref().is_some_and(|e| e.contains("map.scales")),
+            "{e:?}"
+        );
+        // The scale database's own table is what the preset uses anyway: accepted.
+        let mut config = PaperConfig::default();
+        config.map.scales = config.scale_db.table().clone();
+        assert!(paper_pipeline((), config).is_ok());
+        // Modules off are `None`, their stages' no-ops.
+        let p = paper_pipeline(
+            (),
+            PaperConfig {
+                modules: Modules::NONE,
+                ..PaperConfig::default()
+            },
+        )
+        .expect("valid");
+        assert!(p.orientation.is_none() && p.scale_filter.is_none() && p.map.is_none());
+    }
 
     #[test]
     fn row_names_follow_the_paper() {

@@ -137,7 +137,7 @@ impl BBox {
         ]
     }
 
-    /// The axis-aligned hull of the box's corners mapped through `b_from_a` (DESIGN §5.1:
+    /// The axis-aligned hull of the box's corners mapped through `b_from_a` (spec §5.1:
     /// boxes map between the original and upright frames this way).
     pub fn mapped(&self, b_from_a: &Affine2<f64>) -> BBox {
         let mut hull = BBox {

@@ -50,7 +50,7 @@ impl Detection {
 }
 
 /// The metric geometry of a detection, measured from the sparse points inside its box
-/// (DESIGN §5.2).
+/// (spec §5.2).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 pub struct Geometry {
@@ -82,15 +82,16 @@ impl ScaleAssessment {
     };
 }
 
-/// The upright virtual camera an [`crate::Orientation`] stage chose for a frame (DESIGN §5.1).
+/// The upright virtual camera an [`crate::Orientation`] stage chose for a frame (spec §5.1).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct UprightView {
     /// The roll `θ` about the optical axis, radians.
     pub roll_rad: f64,
     /// `K'` of the virtual camera and its canvas size.
     pub intrinsics: Intrinsics,
-    /// `world_from_virtual`: same centre as the original camera, rotated by `θ` about its z axis.
-    pub world_from_camera: Isometry3<f64>,
+    /// The virtual camera's pose: same centre as the original camera, rotated by `θ` about
+    /// its z axis (`world_from_virtual = world_from_camera · Rz(θ)⁻¹`, spec §5.1.3).
+    pub world_from_virtual: Isometry3<f64>,
     /// `A = K'·Rz(θ)·K⁻¹`: original pixels → upright pixels.
     pub upright_from_original: Affine2<f64>,
     /// `A⁻¹`: upright pixels → original pixels.
@@ -103,7 +104,7 @@ impl UprightView {
         UprightView {
             roll_rad: 0.0,
             intrinsics: frame.intrinsics,
-            world_from_camera: frame.world_from_camera,
+            world_from_virtual: frame.world_from_camera,
             upright_from_original: Affine2::identity(),
             original_from_upright: Affine2::identity(),
         }
@@ -118,7 +119,7 @@ pub struct FusedDetection {
     pub bbox: BBox,
     /// The detector's label.
     pub label: Category,
-    /// The final probability `p` (Eq. 10 in DESIGN's numbering: `p = p_scale · p_map · p_l`).
+    /// The final probability `p` (Eq. 9: `p = p_scale · p_map · p_l`).
     pub p: f64,
     /// The detector's probability.
     pub p_l: f64,

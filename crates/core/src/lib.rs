@@ -6,7 +6,7 @@
 //! their own; the paper's stages live in `ardet-orient`, `ardet-scale`, `ardet-map` and
 //! `ardet-fuse`, and the facade crate `ardet` wires them together.
 //!
-//! Conventions (DESIGN §3): metres, seconds and radians; the OpenCV camera frame (x right,
+//! Conventions (spec §3): metres, seconds and radians; the OpenCV camera frame (x right,
 //! y down, z forward); pixel (0,0) is the top-left pixel's corner; poses are
 //! `world_from_camera`; gravity points down. [`from_arcore`] and [`from_arkit`] convert the
 //! OpenGL-camera matrices those frameworks hand over.

@@ -1,4 +1,4 @@
-//! [`Pipeline`]: DESIGN §4's flow over any implementations of the five stages.
+//! [`Pipeline`]: spec §4's flow over any implementations of the five stages.
 
 use crate::detection::{Detection, FusedDetection, ScaleAssessment, UprightView};
 use crate::error::{Error, Result, StageKind};

@@ -1,4 +1,4 @@
-//! Per-category metric size ranges: the shape of the scale database (DESIGN §5.2), shared by
+//! Per-category metric size ranges: the shape of the scale database (spec §5.2), shared by
 //! the scale filter (which judges sizes) and the semantic map (which takes its neighbourhood
 //! radii `minScale(l)` and `maxScale(l)` from it) without either depending on the other.
 

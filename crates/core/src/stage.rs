@@ -1,4 +1,4 @@
-//! The five stage traits of DESIGN §4 and their no-op implementations for `()`.
+//! The five stage traits of spec §4 and their no-op implementations for `()`.
 //!
 //! Each trait has one required method. [`crate::Pipeline`] calls them in this order for every
 //! frame: [`Orientation::upright`], [`Detector::detect`], [`ScaleFilter::assess`],

@@ -178,8 +178,8 @@ impl std::fmt::Debug for OutputLayout {
 }
 
 impl InputSpec {
-    /// The usual preprocessing of a model family ([`crate::DetectorFamily::input_spec`]; DESIGN
-    /// is silent, these follow each family's reference export: [`InputSpec::yolox`],
+    /// The usual preprocessing of a model family ([`crate::DetectorFamily::input_spec`]; the
+    /// paper is silent, these follow each family's reference export: [`InputSpec::yolox`],
     /// [`InputSpec::ultralytics`], [`InputSpec::tf_ssd`]), for the tensor size, layout and
     /// element type the model declares.
     pub fn for_layout(
@@ -197,7 +197,7 @@ impl InputSpec {
 }
 
 impl Postprocess {
-    /// Each layout's usual settings ([`crate::DetectorFamily::postprocess`]; DESIGN is silent,
+    /// Each layout's usual settings ([`crate::DetectorFamily::postprocess`]; the paper is silent,
     /// these are the decodes its reference exports document). The built-in families: YOLOX
     /// score > 0.1, class-agnostic NMS at IoU 0.45; Ultralytics score > 0.25, class-aware NMS
     /// at IoU 0.7; TF-OD-API SSD score > 0.3 (the graph already ran NMS). All keep the top 10.

@@ -10,7 +10,7 @@
 //!
 //! Per frame, the detector warps the original image through `tensor_from_upright ·
 //! upright_from_original` straight into its input tensor with `ardet-orient`'s fused warp
-//! (rotation, letterbox, channel order and normalisation in one bilinear pass, DESIGN §5.1),
+//! (rotation, letterbox, channel order and normalisation in one bilinear pass, spec §5.1),
 //! runs the model, decodes, applies the score threshold, NMS and top-K (the paper keeps 10),
 //! maps the boxes back into the upright frame's pixels and clamps them to its canvas.
 //!
@@ -66,7 +66,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Where DESIGN is silent: the per-family preprocessing and post-processing defaults follow
+//! Where the paper is silent: the per-family preprocessing and post-processing defaults follow
 //! each family's reference export ([`InputSpec::for_layout`], [`Postprocess::for_layout`]);
 //! boxes map back through the exact inverse of the resampling
 //! ([`ardet_orient::Letterbox::src_from_tensor`]); a box that is empty after clamping to the

@@ -7,7 +7,7 @@
 //! nearest `f64` (serde_json's `float_roundtrip`), exactly as Python's `json` module does, so
 //! the evaluation sees the same bits as pycocotools.
 //!
-//! What is accepted, and where it differs from pycocotools (DESIGN.md is silent on this):
+//! What is accepted, and where it differs from pycocotools (the paper is silent on this):
 //! - ids (`images[].id`, `annotations[].id`, `category_id`, `image_id`) must be integers that
 //!   fit an `i64`; pycocotools would also accept `1.0`.
 //! - `bbox` is `[x, y, w, h]`, four finite numbers with `w, h >= 0`; `area` is a finite number

@@ -1,7 +1,7 @@
 //! # ardet-eval
 //!
 //! COCO bbox evaluation identical to pycocotools, COCO JSON IO, and the report (tables, results
-//! JSON, PNG plots) of the ablation harness (DESIGN §7).
+//! JSON, PNG plots) of the ablation harness (spec §7).
 //!
 //! - [`evaluate`] reproduces `COCOeval(gt, dt, 'bbox')` + `evaluate()` + `accumulate()` +
 //!   `summarize()` of pycocotools 2.0.11 number for number (see [`cocoeval`] for every rule it

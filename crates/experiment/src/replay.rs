@@ -1,5 +1,5 @@
 //! The replay behind `ardet replay`: a JSON-lines stream of frames through the scale filter's size test (Eq. 2)
-//! and the online semantic map (Alg. 1), every factor printed (DESIGN §5.3), so the map can be
+//! and the online semantic map (Alg. 1), every factor printed (spec §5.3), so the map can be
 //! checked against an independent implementation.
 //!
 //! Input, one frame per line:
@@ -9,10 +9,10 @@
 //! `{"frame":i,"det":j,"label":"chair","p_l":…,"p_scale":…,"p_map":…,"p":…}`, every number at
 //! full round-trip precision (shortest representation that parses back to the same `f64`).
 //!
-//! Choices where DESIGN is silent: frames are numbered from 0 and detections from 0 in input
+//! Choices where the paper is silent: frames are numbered from 0 and detections from 0 in input
 //! order; blank lines are skipped (but counted in error line numbers); `loc` or `size` may be
 //! omitted (same as `null`); a detection has geometry only when both are given, otherwise
-//! `p_scale = 1` and `p_map = 0.5` (DESIGN §5.2's bypass); unknown keys are errors (a typo such
+//! `p_scale = 1` and `p_map = 0.5` (spec §5.2's bypass); unknown keys are errors (a typo such
 //! as `"sise"` would otherwise silently drop the geometry); `label` is printed as its COCO name
 //! whichever form the input used; every detection's category must be in the scale database,
 //! with or without geometry; `p = p_scale · p_map · p_l` in that order of multiplication.
@@ -26,7 +26,7 @@ use ardet_map::{MapConfig, OnlineSemanticMap};
 use ardet_scale::ScaleDb;
 use serde_json::Value;
 
-/// The penalty of Eq. 2 (DESIGN §5.2 default).
+/// The penalty of Eq. 2 (spec §5.2 default).
 const P_SCALE_PENALTY: f64 = 0.5;
 
 /// One detection of an input line.

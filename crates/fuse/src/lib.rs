@@ -1,11 +1,11 @@
 //! # ardet-fuse
 //!
-//! The last stage (paper §3.4, DESIGN §5.4): combine the detector's probability `p_l`, the
+//! The last stage (paper §3.4, spec §5.4): combine the detector's probability `p_l`, the
 //! scale filter's `p_scale` (Eq. 2) and the semantic map's `p_map` into the final `p`. Labels
 //! and boxes stay the detector's, and the pipeline keeps every factor in its
 //! `FusedDetection`; a fuser only decides `p`.
 //!
-//! - [`PaperFuser`]: the paper's final equation (Eq. 10 in DESIGN's numbering),
+//! - [`PaperFuser`]: the paper's final equation (Eq. 9),
 //!   `p = p_scale · p_map · p_l`.
 //! - [`WeightedFuser`]: `p = p_l · p_scale^a · p_map^b`, to weaken, strengthen or drop a factor.
 //! - [`MapBoostFuser`]: turns the map's support into a boost of `p_l` instead of a discount.
@@ -24,7 +24,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Where DESIGN is silent: the [`ardet_core::Fuser`] protocol requires `p ∈ [0, 1]` but the
+//! Where the paper is silent: the [`ardet_core::Fuser`] protocol requires `p ∈ [0, 1]` but the
 //! trait cannot fail, so every fuser here clamps its result to `[0, 1]` and maps NaN to 0 (a
 //! detection with an undefined score is dropped at any threshold). With factors in `[0, 1]`,
 //! as the pipeline's stages produce them, the clamp never changes a value.
@@ -54,7 +54,7 @@ fn probability(x: f64) -> f64 {
     if x.is_nan() { 0.0 } else { x.clamp(0.0, 1.0) }
 }
 
-/// The paper's fuser (paper §3.4, Eq. 10 in DESIGN's numbering): `p = p_scale · p_map · p_l`.
+/// The paper's fuser (paper §3.4, Eq. 9): `p = p_scale · p_map · p_l`.
 ///
 /// With the paper's stages `p_scale ∈ {0.5, 1}` and `p_map ∈ [0.5, 1)`, so `p ≤ p_l`: the scale
 /// filter and the map can only lower a score, by at most a factor of 4.

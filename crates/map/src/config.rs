@@ -16,12 +16,12 @@ use crate::error::MapError;
 pub struct MapConfig {
     /// `k_s` of Eq. 6 (paper: 0.2). Must be finite and `≥ 0`.
     pub k_s: f64,
-    /// `p_map` of an observation without geometry, which bypasses the map (DESIGN §5.2:
+    /// `p_map` of an observation without geometry, which bypasses the map (spec §5.2:
     /// 0.5). Must lie in `[0, 1]`.
     pub no_geometry_p_map: f64,
     /// Per-category metric ranges, the source of `minScale(l)` and `maxScale(l)`.
     pub scales: ScaleTable,
-    /// Edge of a cell of the spatial hash grid, metres. DESIGN is silent; the default 2 m is of
+    /// Edge of a cell of the spatial hash grid, metres. the paper is silent; the default 2 m is of
     /// the order of `2·maxScale` for indoor furniture, so a query of `S_in` visits 8 to 27 cells.
     /// Only speed depends on it, never results. Must lie in [`MIN_CELL_SIZE_M`] ..=
     /// [`ardet_core::limits::MAX_OBJECT_SIZE_M`] (so that every cell key of a coordinate within
@@ -44,7 +44,7 @@ impl Default for MapConfig {
 }
 
 impl MapConfig {
-    /// DESIGN's defaults with the given scale table.
+    /// the spec's defaults with the given scale table.
     pub fn with_scales(scales: ScaleTable) -> Self {
         MapConfig {
             scales,

@@ -1,4 +1,4 @@
-//! The equations of paper §3.3 as DESIGN §5.3 fixes them, one pure function each.
+//! The equations of paper §3.3 as spec §5.3 fixes them, one pure function each.
 //!
 //! Equation numbers are the paper's (Li et al., ISMAR 2020): Eq. 3 the scale index `s`, Eq. 4
 //! `E_in`, Eq. 5 `w_v`, Eq. 6 `w_s`, Eq. 7 the superpoint score update `E_l^sp`, Eq. 8 `p_map`.
@@ -13,7 +13,7 @@ pub const DEFAULT_K_S: f64 = 0.2;
 /// The largest `f64` below 1: the ceiling of [`map_probability`].
 pub const P_MAP_MAX: f64 = 1.0 - f64::EPSILON / 2.0;
 
-/// Rounds half away from zero (`round(-0.5) = -1`, `round(2.5) = 3`), DESIGN §5.3 step 1.
+/// Rounds half away from zero (`round(-0.5) = -1`, `round(2.5) = 3`), spec §5.3 step 1.
 ///
 /// Values beyond `i32`'s range saturate; `log2` of a positive finite `f64` lies in
 /// `[-1074, 1024]`, far inside it.
@@ -67,7 +67,7 @@ pub fn incoming_score(w_v: f64, w_s: f64, p_l: f64) -> f64 {
     (w_v + w_s) / 2.0 * p_l
 }
 
-/// The increment of a superpoint's score `E_l^sp` (Eq. 7, DESIGN §5.3 step 5): `E_in + 1` when
+/// The increment of a superpoint's score `E_l^sp` (Eq. 7, spec §5.3 step 5): `E_in + 1` when
 /// the superpoint lies within `minScale(l)` of the observation (`D ≤ minScale`, the reward),
 /// `E_in` otherwise.
 #[inline]
@@ -83,7 +83,7 @@ pub fn score_increment(e_in: f64, distance_m: f64, min_scale_m: f64) -> f64 {
 /// of the detected label and `E_o` the best score of any other label in `S_update`.
 ///
 /// Mathematically `0.5 ≤ p_map < 1`. In `f64` the logistic rounds to exactly 1 once
-/// `E_l − E_o > 36.7`; DESIGN is silent on this, and this function returns [`P_MAP_MAX`]
+/// `E_l − E_o > 36.7`; the paper is silent on this, and this function returns [`P_MAP_MAX`]
 /// (`1 − 2⁻⁵³`, 1.1e-16 below 1) instead so that the strict bound holds for every stream.
 #[inline]
 pub fn map_probability(e_l: f64, e_o: f64) -> f64 {

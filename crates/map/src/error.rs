@@ -9,8 +9,8 @@ use ardet_core::Category;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum MapError {
-    /// A detection's category has no range in the map's scale table (DESIGN §5.2: "a detection
-    /// whose category the database lacks is an error naming that category").
+    /// A detection's category has no range in the map's scale table (spec §5.2.5: a detection
+    /// whose category the database lacks is an error naming the category).
     #[error(
         "category {:?} (COCO id {}) is not in the map's scale table",
         category.name(),

@@ -1,7 +1,7 @@
 //! # ardet-map
 //!
 //! The online semantic map of Li et al., "Object Detection in the Context of Mobile Augmented
-//! Reality" (ISMAR 2020), §3.3 and Alg. 1, exactly as `DESIGN.md` §5.3 specifies it: detections
+//! Reality" (ISMAR 2020), §3.3 and Alg. 1, exactly as spec §5.3 specifies it: detections
 //! with a 3D location are fused into *superpoints* that accumulate per-label scores, view
 //! directions and scales across frames, and each detection gets a factor `p_map ∈ [0.5, 1)` from
 //! the superpoints around it (Eq. 8).
@@ -47,7 +47,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Choices where DESIGN is silent are listed on [`OnlineSemanticMap`], [`MapConfig`] and
+//! Choices where the paper is silent are listed on [`OnlineSemanticMap`], [`MapConfig`] and
 //! [`equations::map_probability`].
 #![deny(missing_docs)]
 

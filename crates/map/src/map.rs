@@ -1,4 +1,4 @@
-//! [`OnlineSemanticMap`]: Alg. 1 of the paper, step by step as DESIGN §5.3 fixes it.
+//! [`OnlineSemanticMap`]: Alg. 1 of the paper, step by step as spec §5.3 fixes it.
 
 use std::cmp::Ordering;
 
@@ -69,7 +69,7 @@ impl Superpoint {
     }
 }
 
-/// A read-only view of one superpoint, for drawing (paper Fig. 6: one sphere per superpoint,
+/// A read-only view of one superpoint, for drawing (paper Fig. 8: one sphere per superpoint,
 /// coloured by its top label, saturation from the score, radius `minScale`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
@@ -105,7 +105,7 @@ impl<'a> SuperpointView<'a> {
     }
 }
 
-/// The online semantic map of paper §3.3 (Alg. 1), as DESIGN §5.3 specifies it.
+/// The online semantic map of paper §3.3 (Alg. 1), as spec §5.3 specifies it.
 ///
 /// Per frame ([`OnlineSemanticMap::observe_frame`], or the [`SemanticMap`] trait), the
 /// observations with geometry are processed in descending `p_l` (ties keep input order), each
@@ -113,13 +113,13 @@ impl<'a> SuperpointView<'a> {
 /// before the next, so a detection's `p_map` sees the detections of the same frame processed
 /// before it. Observations without geometry get `no_geometry_p_map` and leave the map alone.
 ///
-/// Choices where DESIGN is silent:
+/// Choices where the paper is silent:
 /// - `d` and `v_in` are computed from `loc` and the frame's camera centre (`d = ‖loc − c‖`, as
 ///   in §5.2); [`ardet_core::Geometry::distance_m`] and `size_m` are not used.
 /// - A frame is validated in full before anything changes: on error (a label missing from the
 ///   scale table, non-finite `loc` or camera centre, `p_l ∉ [0, 1]`, `loc = c`) the map is
 ///   unchanged and no `p_map` is pushed.
-/// - The label check covers every observation, with geometry or not (DESIGN §5.2: a category
+/// - The label check covers every observation, with geometry or not (spec §5.2: a category
 ///   the database lacks is an error).
 /// - `p_map` never reaches 1 ([`crate::equations::map_probability`]).
 #[derive(Debug, Clone)]
@@ -204,7 +204,7 @@ impl OnlineSemanticMap {
     }
 
     /// Updates the map with one frame and pushes one `p_map` per observation onto `p_map`, in
-    /// input order (Alg. 1, DESIGN §5.3 steps 1–7).
+    /// input order (Alg. 1, spec §5.3 steps 1–7).
     pub fn observe_frame(
         &mut self,
         ctx: &MapContext,
@@ -304,7 +304,7 @@ impl OnlineSemanticMap {
             .ok_or(MapError::UnknownCategory { category: label })
     }
 
-    /// One detection with geometry: steps 1–7 of DESIGN §5.3; returns its `p_map`.
+    /// One detection with geometry: steps 1–7 of spec §5.3; returns its `p_map`.
     fn observe_one(
         &mut self,
         label: Category,

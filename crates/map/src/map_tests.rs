@@ -1,4 +1,4 @@
-//! Hand-computed tests of Alg. 1 / DESIGN §5.3, one behaviour each.
+//! Hand-computed tests of Alg. 1 / spec §5.3, one behaviour each.
 
 use ardet_core::{Geometry, ScaleTable};
 

@@ -1,6 +1,6 @@
 //! # ardet-orient
 //!
-//! Orientation correction (paper §3.1, DESIGN §5.1): the roll `θ` from gravity, the virtual
+//! Orientation correction (paper §3.1, spec §5.1): the roll `θ` from gravity, the virtual
 //! upright camera (`K'`, `world_from_virtual`), the affine `A = K'·Rz(θ)·K⁻¹` between the
 //! original and upright pixels, canvas policies, box mapping both ways, and one fused
 //! bilinear warp from the original RGB frame straight into a detector's input tensor
@@ -19,7 +19,7 @@
 //!   `original_from_upright` (the axis-aligned hull of the mapped corners).
 //!
 //! Conventions: OpenCV camera (x right, y down, z forward), `virtual_from_camera = Rz(θ)`,
-//! pixel centres at +0.5. Where DESIGN is silent, the choices are documented on
+//! pixel centres at +0.5. Where the paper is silent, the choices are documented on
 //! [`upright_view`] (`K'`), [`Canvas`] (placement), [`letterbox`] (per-axis scale) and the
 //! [`warp`] module (border rule and fixed-point arithmetic).
 //!

@@ -1,4 +1,4 @@
-//! Roll `θ` from gravity (paper §3.1, DESIGN §5.1) and the stateful [`GravityOrientation`]
+//! Roll `θ` from gravity (paper §3.1, spec §5.1) and the stateful [`GravityOrientation`]
 //! stage.
 
 use ardet_core::{ArFrame, Gravity, Intrinsics, Orientation, StageKind, UprightView};
@@ -7,11 +7,11 @@ use nalgebra::{Isometry3, Vector3};
 use crate::error::OrientError;
 use crate::upright::{Canvas, upright_view};
 
-/// Default tilt below which the roll is undefined: DESIGN §5.1's 10°.
+/// Default tilt below which the roll is undefined: spec §5.1's 10°.
 pub const DEFAULT_MIN_TILT_DEG: f64 = 10.0;
 
 /// The roll `θ = atan2(gx, gy)` that turns the camera about its optical axis so that gravity
-/// points straight down the image (DESIGN §5.1).
+/// points straight down the image (spec §5.1).
 ///
 /// With `virtual_from_camera = Rz(θ)`, gravity in the virtual camera is
 /// `Rz(θ)·g = (0, ‖(gx, gy)‖, gz)`: its x is 0 and its y is positive, so the image x axis is
@@ -55,7 +55,7 @@ pub struct OrientConfig {
     /// How the upright canvas is sized (default [`Canvas::Expand`]).
     pub canvas: Canvas,
     /// Below this angle between the optical axis and gravity the roll is undefined and the
-    /// previous frame's roll is kept (DESIGN §5.1: 10°). Must lie in `[0, 90]`.
+    /// previous frame's roll is kept (spec §5.1: 10°). Must lie in `[0, 90]`.
     pub min_tilt_deg: f64,
 }
 
@@ -88,7 +88,7 @@ impl OrientConfig {
 /// State: the roll of the last frame whose roll was defined (0 before the first one), kept
 /// for frames that look nearly along gravity. The state holds the unsnapped roll, so
 /// [`Canvas::Snap90`] snaps each frame independently (no hysteresis: a device held near 45°
-/// may flip between two quarter turns; DESIGN is silent here).
+/// may flip between two quarter turns; the paper is silent here).
 ///
 /// ```
 /// use ardet_core::{ArFrame, Gravity, Intrinsics, Orientation};
@@ -301,7 +301,7 @@ mod tests {
         assert!((view.roll_rad - roll).abs() < 1e-12, "{}", view.roll_rad);
         // Gravity in the virtual camera points along +y.
         let gv = view
-            .world_from_camera
+            .world_from_virtual
             .rotation
             .inverse_transform_vector(&Vector3::y());
         assert!(gv.x.abs() < 1e-12 && gv.y > 0.0, "{gv:?}");

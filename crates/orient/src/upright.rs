@@ -1,5 +1,5 @@
 //! The virtual upright camera: `K'`, `world_from_virtual` and `A = K'·Rz(θ)·K⁻¹`
-//! (DESIGN §5.1).
+//! (spec §5.1).
 
 use std::f64::consts::{FRAC_PI_2, PI};
 
@@ -22,7 +22,7 @@ const CANVAS_EPS: f64 = 1e-6;
 pub enum Canvas {
     /// The canvas holds the whole rotated original, nothing cropped: the smallest integer
     /// canvas that contains the rotated image rectangle, with the rotated rectangle centred in
-    /// it (DESIGN §5.1's default). A quarter turn of 640x480 is 480x640; 45° is 792x792.
+    /// it (spec §5.1's default). A quarter turn of 640x480 is 480x640; 45° is 792x792.
     #[default]
     Expand,
     /// The canvas has the original's size; the image is turned about its centre (the
@@ -33,7 +33,7 @@ pub enum Canvas {
     Snap90,
 }
 
-/// The upright virtual camera for roll `roll_rad` (pure; DESIGN §5.1).
+/// The upright virtual camera for roll `roll_rad` (pure; spec §5.1).
 ///
 /// Convention: `virtual_from_camera = Rz(θ)` (a rotation about the optical axis), so
 /// `ray_virtual = Rz(θ)·ray_camera`, `world_from_virtual = world_from_camera · Rz(θ)⁻¹` and
@@ -41,7 +41,7 @@ pub enum Canvas {
 /// keeps z. `A` is exact for any `K` (`fx ≠ fy` included): a 3D point projected by the
 /// original camera and mapped by `A` lands where the virtual camera projects it.
 ///
-/// Choice of `K'` (DESIGN is silent):
+/// Choice of `K'` (the paper is silent):
 /// - [`Canvas::Expand`], [`Canvas::Crop`]: square pixels, `f'x = f'y = √(fx·fy)`, so `A` is a
 ///   rotation and `|det A| = 1` (area preserving). For `fx = fy` that is `f` itself; for
 ///   `fx ≠ fy` even `θ = 0` resamples to square pixels. The principal point places the image
@@ -141,7 +141,7 @@ pub fn upright_view(
     Ok(UprightView {
         roll_rad: theta,
         intrinsics: intrinsics_v,
-        world_from_camera: world_from_camera * virtual_from_camera.inverse(),
+        world_from_virtual: world_from_camera * virtual_from_camera.inverse(),
         upright_from_original: Affine2::from_matrix_unchecked(upright_from_original),
         original_from_upright: Affine2::from_matrix_unchecked(original_from_upright),
     })
@@ -295,7 +295,7 @@ mod tests {
                 let view = upright_view(&k, &pose, roll, canvas).unwrap();
                 for p_world in &points {
                     let p_cam = pose.inverse_transform_point(p_world);
-                    let p_virtual = view.world_from_camera.inverse_transform_point(p_world);
+                    let p_virtual = view.world_from_virtual.inverse_transform_point(p_world);
                     let Some(orig) = k.project(&p_cam) else {
                         continue;
                     };
@@ -332,12 +332,12 @@ mod tests {
         );
         let view = upright_view(&k(), &pose, 1.0, Canvas::Expand).unwrap();
         assert_eq!(
-            view.world_from_camera.translation.vector,
+            view.world_from_virtual.translation.vector,
             pose.translation.vector
         );
         // The optical axis is unchanged.
         let z = pose.rotation * Vector3::z();
-        let z_v = view.world_from_camera.rotation * Vector3::z();
+        let z_v = view.world_from_virtual.rotation * Vector3::z();
         assert!((z - z_v).norm() < 1e-12);
     }
 

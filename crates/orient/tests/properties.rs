@@ -159,7 +159,7 @@ proptest! {
         let view = stage.upright(&frame).unwrap();
         let diff = (view.roll_rad - phi + PI).rem_euclid(2.0 * PI) - PI;
         prop_assert!(diff.abs() < 1e-9, "θ = {}, φ = {phi}", view.roll_rad);
-        let g = view.world_from_camera.rotation.inverse_transform_vector(&Vector3::new(0.0, -1.0, 0.0));
+        let g = view.world_from_virtual.rotation.inverse_transform_vector(&Vector3::new(0.0, -1.0, 0.0));
         prop_assert!(g.x.abs() < 1e-9, "{g:?}");
         prop_assert!(g.y > 0.0, "{g:?}");
     }

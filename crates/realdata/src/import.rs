@@ -338,7 +338,7 @@ fn build_session(
             let bu = match kind {
                 DatasetKind::ScanNet => {
                     let col = f.instance_column.unwrap_or(6);
-                    let to_upright = upright.world_from_camera.inverse() * pose;
+                    let to_upright = upright.world_from_virtual.inverse() * pose;
                     let pts = (0..n)
                         .filter(|&i| f.points.row(i)[col] == object_id as f32)
                         .map(|i| to_upright * Point3::from(f.point_camera(i)).coords);

@@ -1,4 +1,4 @@
-//! The per-category scale database (DESIGN §5.2, paper §3.2 Table 1) and its TOML format.
+//! The per-category scale database (spec §5.2, paper §3.2 Table 1) and its TOML format.
 
 use std::path::Path;
 use std::sync::OnceLock;
@@ -19,7 +19,7 @@ pub const SHIPPED_ORIGIN: &str = "shipped coco_scale_db.toml";
 /// The scale database: a validated [`ScaleTable`] plus the origin it was read from, so that a
 /// lookup failure can say which database lacks the category.
 ///
-/// The TOML format (DESIGN §5.2) is a list of `[[category]]` tables, each with exactly one of
+/// The TOML format (spec §5.2) is a list of `[[category]]` tables, each with exactly one of
 /// `name` (COCO name) or `id` (official COCO id) and both `width = [min_w, max_w]` and
 /// `height = [min_h, max_h]` in metres (integers are accepted as numbers):
 ///
@@ -30,7 +30,7 @@ pub const SHIPPED_ORIGIN: &str = "shipped coco_scale_db.toml";
 /// height = [0.6, 1.3]     # metres
 /// ```
 ///
-/// A file may list any subset of the 80 categories. Where DESIGN is silent this crate chose to
+/// A file may list any subset of the 80 categories. Where the paper is silent this crate chose to
 /// reject, each with an error naming the file and the entry: unknown fields in an entry (catches
 /// typos such as `widht`), unknown top-level keys, and a file without any `[[category]]` entry
 /// (it could only make every detection fail). A bound of exactly 0 is accepted.

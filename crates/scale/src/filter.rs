@@ -1,4 +1,4 @@
-//! The paper's scale filter (paper §3.2, DESIGN §5.2): points in the box, median `loc`,
+//! The paper's scale filter (paper §3.2, spec §5.2): points in the box, median `loc`,
 //! distance `d`, metric size `(D_w, D_h)` (Eq. 1) and `p_scale` (Eq. 2).
 
 use std::fmt;
@@ -226,7 +226,7 @@ fn median_by_keys(values: &[f64], keys: &mut Vec<i64>, scratch: &mut Vec<i64>) -
     })
 }
 
-/// The component-wise median of `points` (DESIGN §5.2's `loc`), `None` when empty.
+/// The component-wise median of `points` (spec §5.2's `loc`), `None` when empty.
 ///
 /// Allocates one scratch buffer; [`PaperScaleFilter`] computes the same median (bit for bit)
 /// in buffers it keeps instead.
@@ -247,7 +247,7 @@ pub fn median_point(points: &[Point3<f64>]) -> Option<Point3<f64>> {
     Some(Point3::new(axis(0)?, axis(1)?, axis(2)?))
 }
 
-/// Configuration of [`PaperScaleFilter`] (DESIGN §5.2's defaults).
+/// Configuration of [`PaperScaleFilter`] (spec §5.2's defaults).
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
 #[cfg_attr(feature = "serde", serde(default, deny_unknown_fields))]
@@ -255,7 +255,7 @@ pub struct ScaleFilterConfig {
     /// A box with fewer points inside has no geometry and gets `no_geometry_p_scale`
     /// (default 3; 0 acts as 1, since the median of no points is undefined).
     pub min_points: usize,
-    /// `p_scale` of a detection without geometry (DESIGN §5.2: 1.0, configurable); in `[0, 1]`.
+    /// `p_scale` of a detection without geometry (spec §5.2: 1.0, configurable); in `[0, 1]`.
     pub no_geometry_p_scale: f64,
     /// `p_scale` of an implausible size (Eq. 2's 0.5); in `[0, 1]`.
     pub penalty: f64,
@@ -313,7 +313,7 @@ impl ScaleFilterConfig {
     }
 }
 
-/// The paper's scale filter (paper §3.2, DESIGN §5.2), an [`ardet_core::ScaleFilter`].
+/// The paper's scale filter (paper §3.2, spec §5.2), an [`ardet_core::ScaleFilter`].
 ///
 /// Per frame it projects every world point once into the camera the boxes live in
 /// (`ctx.upright`: `world_from_camera` and `K'`), ignoring points at depth `z ≤ z_min_m` and
@@ -344,7 +344,7 @@ impl ScaleFilterConfig {
 /// then counts depth pixels. A frame without a depth image is an error (a silent fall-back to
 /// points would mislabel a measurement).
 ///
-/// Choices where DESIGN is silent:
+/// Choices where the paper is silent:
 ///
 /// - **Median frame.** A component-wise median depends on the axes it is taken along, and the
 ///   AR world's axes are arbitrary (ARCore's yaw and origin are wherever tracking started). The
@@ -491,7 +491,7 @@ impl PaperScaleFilter {
         let (loc_in_camera, n_points) = self.locate(bbox, frame)?;
         let upright = frame.upright;
         Some(Geometry {
-            loc: upright.world_from_camera * loc_in_camera,
+            loc: upright.world_from_virtual * loc_in_camera,
             distance_m: loc_in_camera.coords.norm(),
             size_m: estimate_size(
                 self.config.size_estimator,
@@ -524,7 +524,7 @@ impl<'f> FrameGeometry<'f> {
         let up = if config.size_estimator == SizeEstimator::Gravity {
             let g_world = frame.gravity.in_world(&frame.world_from_camera)?;
             -upright
-                .world_from_camera
+                .world_from_virtual
                 .rotation
                 .inverse_transform_vector(&g_world)
         } else {

@@ -117,7 +117,7 @@ impl ProjectedPoints {
         upright: &UprightView,
         z_min_m: f64,
     ) {
-        let camera_from_world = upright.world_from_camera.inverse();
+        let camera_from_world = upright.world_from_virtual.inverse();
         let k = &upright.intrinsics;
         let camera = Camera {
             rotation: camera_from_world.rotation.to_rotation_matrix().into_inner(),
@@ -279,7 +279,7 @@ mod tests {
         let k = &upright.intrinsics;
         points
             .iter()
-            .map(|p| upright.world_from_camera.inverse_transform_point(p))
+            .map(|p| upright.world_from_virtual.inverse_transform_point(p))
             .filter(|pc| pc.z > z_min_m)
             .map(|pc| {
                 let u = k.fx * pc.x / pc.z + k.cx;

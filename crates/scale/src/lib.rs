@@ -1,13 +1,13 @@
 //! # ardet-scale
 //!
-//! Scale-based filtering (paper §3.2, DESIGN §5.2): the AR framework's sparse, metric 3D points
+//! Scale-based filtering (paper §3.2, spec §5.2): the AR framework's sparse, metric 3D points
 //! tell how far away a detected object is, so the box's pixel size gives its metric size, and a
 //! per-category database of plausible sizes rejects false positives such as a 5 m tall book.
 //!
 //! - [`PaperScaleFilter`] implements [`ardet_core::ScaleFilter`]: points projected into the
 //!   virtual upright camera, the component-wise median `loc` of those inside the box, the
 //!   distance `d`, the metric size `(D_w, D_h)` of Eq. 1 and `p_scale` of Eq. 2.
-//! - [`ScaleDb`] is the database, read from the TOML format of DESIGN §5.2; [`ScaleDb::shipped`]
+//! - [`ScaleDb`] is the database, read from the TOML format of spec §5.2; [`ScaleDb::shipped`]
 //!   covers all 80 COCO categories with conservative ranges and one line of rationale each
 //!   ([`SHIPPED_TOML`]). The semantic map takes its neighbourhood radii `minScale(l)` and
 //!   `maxScale(l)` from [`ScaleDb::table`].
@@ -54,7 +54,7 @@
 //! # Ok::<(), Box<dyn std::error::Error>>(())
 //! ```
 //!
-//! Where DESIGN is silent, the choices are documented on the item they concern:
+//! Where the paper is silent, the choices are documented on the item they concern:
 //! the frame the median is taken in and the database-lookup rule on [`PaperScaleFilter`], the
 //! file-format strictness on [`ScaleDb`].
 #![deny(missing_docs)]

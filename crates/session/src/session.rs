@@ -1,4 +1,4 @@
-//! The session data model and its on-disk format (DESIGN §6), shared by synthetic sessions
+//! The session data model and its on-disk format (spec §6), shared by synthetic sessions
 //! and real recordings.
 //!
 //! A session folder holds:
@@ -326,7 +326,7 @@ impl Session {
     /// leaves a partial folder, and files already in `dir` that this session does not write
     /// stay. For an all-or-nothing write, write into a fresh folder beside the target and
     /// rename it into place, as every `ardet` command does with its `--out`
-    /// (`crates/cli/src/output.rs`).
+    /// (`crates/experiment/src/output.rs`).
     pub fn write(&self, dir: &Path) -> Result<()> {
         std::fs::create_dir_all(dir).map_err(io_err(dir))?;
         let header = serde_json::to_string_pretty(&self.header_json()?).map_err(|e| {

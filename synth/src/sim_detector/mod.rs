@@ -1,5 +1,5 @@
 //! A simulated SSD MobileNet: turns the ground truth of one view into detections with the
-//! failure modes the paper's modules fix (DESIGN §6, last bullet; paper §1, §3, §4 Results).
+//! failure modes the paper's modules fix (spec §6.9; paper §1, §3, §4 Results).
 //!
 //! | failure mode | module that fixes it | parameters |
 //! |---|---|---|
@@ -41,7 +41,7 @@
 //! objects, as in a real detector. [`SimDetector::detect`] allocates nothing after `out` has
 //! grown to its working size.
 //!
-//! # Where DESIGN.md is silent (choices made here)
+//! # Where the paper is silent (choices made here)
 //!
 //! - The detector sees no pixels: it perceives [`GtInstance`]s of the view it is run on
 //!   (original or upright), so it is exactly as good as its parameters say, and the stage

@@ -70,7 +70,7 @@ pub struct DataArgs {
     /// ../shared/assets) instead of the shipped untextured furniture.
     #[arg(long, value_name = "DIR", conflicts_with = "from")]
     pub assets: Option<PathBuf>,
-    /// A scale database (TOML, DESIGN §5.2) replacing the shipped one.
+    /// A scale database (TOML, spec §5.2) replacing the shipped one.
     #[arg(long, value_name = "FILE")]
     pub scale_db: Option<PathBuf>,
     /// `sim` (the simulated SSD, default), `onnx:MODEL.onnx` (a real model on the renders) or

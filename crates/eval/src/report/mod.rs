@@ -7,7 +7,7 @@
 //! row's own image, a [`View`], as the paper does) and the per-detection factors, then calls
 //! [`Report::write`].
 //!
-//! Choices (DESIGN.md is silent on the report's format):
+//! Choices (the paper is silent on the report's format):
 //! - numbers are percent, with the paper's decimals (two for APs, one elsewhere); an undefined
 //!   COCO number (`-1`, no GT in that size range) prints as `n/a`;
 //! - a paper row is printed under ours when the names match exactly; paper rows we did not
@@ -42,7 +42,7 @@ pub use ardet_core::View;
 pub struct FactorSample {
     /// Scale likelihood `p_scale` (Eq. 2), 1 when the scale filter is off.
     pub p_scale: f64,
-    /// Map probability `p_map` (Eqs. 3–9), 1 when the semantic map is off.
+    /// Map probability `p_map` (Eqs. 3–8), 1 when the semantic map is off.
     pub p_map: f64,
     /// Matched a GT at IoU .5.
     pub is_true_positive: bool,

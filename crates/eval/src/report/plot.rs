@@ -1,6 +1,6 @@
 //! A small deterministic raster renderer for the report's PNG plots.
 //!
-//! DESIGN.md is silent on how to draw; the machine has no fonts and nothing may download at
+//! the paper is silent on how to draw; the machine has no fonts and nothing may download at
 //! run time, so text uses the public-domain 8x8 bitmap glyphs of the `font8x8` crate (scaled
 //! by whole pixels), lines are Bresenham with a square brush, and the `image` crate only
 //! encodes the PNG. Everything is integer or plain `f64` arithmetic in a fixed order, so the

@@ -1,5 +1,5 @@
 //! Shared by the integration tests: proptest strategies for observation streams and a
-//! brute-force reference implementation of DESIGN §5.3 that scans every superpoint.
+//! brute-force reference implementation of spec §5.3 that scans every superpoint.
 
 // Test support: each test binary uses part of it, and may unwrap.
 #![allow(dead_code, clippy::unwrap_used)]
@@ -115,7 +115,7 @@ pub struct RefSuperpoint {
     pub scales: Vec<i32>,
 }
 
-/// DESIGN §5.3 with no index: every query scans every superpoint, `S_update` is recomputed by a
+/// spec §5.3 with no index: every query scans every superpoint, `S_update` is recomputed by a
 /// full scan after steps 5–6.
 #[derive(Debug, Clone)]
 pub struct BruteForceMap {

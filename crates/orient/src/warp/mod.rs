@@ -1,14 +1,14 @@
 //! The fused single-pass warp: rotation, resize, letterbox, channel order, layout and
-//! normalisation in one bilinear resampling of the original frame (DESIGN §5.1).
+//! normalisation in one bilinear resampling of the original frame (spec §5.1).
 //!
 //! # Sampling
 //! Output pixel `(i, j)` takes the value at `p = src_from_dst · (i + 0.5, j + 0.5)`
-//! (DESIGN §3: pixel centres at +0.5). A sample is *inside the source* when `p` lies in the
+//! (spec §3: pixel centres at +0.5). A sample is *inside the source* when `p` lies in the
 //! closed image rectangle `[0, w] × [0, h]`; outside it (or outside `content`) the pixel is
 //! pad. Inside, bilinear interpolation between the four nearest pixel centres, with the taps
 //! clamped to the image in the half-pixel band along the border (so a pure resize reproduces
 //! `cv2.resize(INTER_LINEAR)` and the image edge stays crisp, without blending into the pad
-//! colour). DESIGN says only "pad where the sample falls outside"; this is the precise rule.
+//! colour). This is the precise rule of spec §5.1.5 ("Sampling rule").
 //!
 //! # Arithmetic
 //! Source coordinates are 32.32 fixed point, stepped incrementally along an output row; the

@@ -237,7 +237,7 @@ fn under_min_points_there_is_no_geometry_and_no_penalty() {
     };
     let out = assess(&mut filter(zero), &[], &[d]);
     assert_eq!(out[0], ScaleAssessment::KEEP);
-    // DESIGN §5.2: the no-geometry p_scale is configurable.
+    // spec §5.2: the no-geometry p_scale is configurable.
     let doubt = ScaleFilterConfig {
         no_geometry_p_scale: 0.8,
         ..Default::default()
@@ -388,7 +388,7 @@ fn boxes_live_in_the_virtual_camera() {
     let upright = UprightView {
         roll_rad: std::f64::consts::FRAC_PI_2,
         intrinsics: k_up,
-        world_from_camera: Isometry3::from_parts(Translation3::identity(), roll),
+        world_from_virtual: Isometry3::from_parts(Translation3::identity(), roll),
         ..UprightView::identity(&frame)
     };
     // In the virtual camera the points lie along -y: u = 240, v = 320, 257.5, 195.
