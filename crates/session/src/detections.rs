@@ -24,6 +24,22 @@ use crate::session::Session;
 /// The file name inside a session folder.
 pub const FILE_NAME: &str = "detections.jsonl";
 
+/// One line of `detections.jsonl` as written (unknown keys are ignored: a recorder may add
+/// its own).
+#[derive(serde::Deserialize)]
+struct Line {
+    frame: u64,
+    view: String,
+    detections: Vec<LineDetection>,
+}
+
+#[derive(serde::Deserialize)]
+struct LineDetection {
+    label: Value,
+    p: f64,
+    bbox: [f64; 4],
+}
+
 /// Recorded detections by `(view, frame index)`.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct RecordedDetections {
@@ -106,14 +122,20 @@ impl RecordedDetections {
                 field: field.to_owned(),
                 reason,
             };
-            let v: Value =
-                serde_json::from_str(&line).map_err(|e| err("", format!("invalid JSON: {e}")))?;
-            let frame = v["frame"]
-                .as_u64()
-                .ok_or_else(|| err("frame", "expected a frame index".into()))?;
-            let view = match v["view"].as_str() {
-                Some("original") => View::Original,
-                Some("upright") => View::Upright,
+            // serde_json reads a struct from an array too: a line is an object.
+            if !line.trim_start().starts_with('{') {
+                return Err(err("", "expected a JSON object".into()));
+            }
+            let mut de = serde_json::Deserializer::from_str(&line);
+            let parsed: Line = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+                let (field, reason) = crate::json::serde_field(&e);
+                err(&field, reason)
+            })?;
+            de.end()
+                .map_err(|e| err("", format!("invalid JSON: {e}")))?;
+            let view = match parsed.view.as_str() {
+                "original" => View::Original,
+                "upright" => View::Upright,
                 other => {
                     return Err(err(
                         "view",
@@ -121,9 +143,7 @@ impl RecordedDetections {
                     ));
                 }
             };
-            let dets = v["detections"]
-                .as_array()
-                .ok_or_else(|| err("detections", "expected an array".into()))?;
+            let (frame, dets) = (parsed.frame, parsed.detections);
             if dets.len() > ardet_core::limits::MAX_DETECTIONS_PER_FRAME {
                 return Err(err(
                     "detections",
@@ -137,7 +157,7 @@ impl RecordedDetections {
             let mut detections = Vec::with_capacity(dets.len());
             for (j, d) in dets.iter().enumerate() {
                 let field = |name: &str| format!("detections[{j}].{name}");
-                let label = match &d["label"] {
+                let label = match &d.label {
                     Value::String(name) => Category::from_name(name),
                     Value::Number(id) => id
                         .as_u64()
@@ -154,14 +174,7 @@ impl RecordedDetections {
                     }
                 }
                 .map_err(|e| err(&field("label"), e.to_string()))?;
-                let p_l = d["p"]
-                    .as_f64()
-                    .ok_or_else(|| err(&field("p"), "expected a number".into()))?;
-                let bbox = d["bbox"]
-                    .as_array()
-                    .filter(|b| b.len() == 4)
-                    .and_then(|b| b.iter().map(Value::as_f64).collect::<Option<Vec<f64>>>())
-                    .ok_or_else(|| err(&field("bbox"), "expected [x0, y0, x1, y1]".into()))?;
+                let (p_l, bbox) = (d.p, d.bbox);
                 let detection = Detection {
                     bbox: BBox::new(bbox[0], bbox[1], bbox[2], bbox[3])
                         .map_err(|e| err(&field("bbox"), e.to_string()))?,
@@ -327,8 +340,15 @@ mod tests {
             ),
             (
                 r#"{"frame":0,"view":"original","detections":[{"label":62,"p":0.5,"bbox":[0,0,1,1]}"#,
-                "",
+                "detections",
             ),
+            (r#"{"view":"original","detections":[]}"#, "frame"),
+            (
+                r#"{"frame":0,"view":"original","detections":[{"label":62,"bbox":[0,0,1,1]}]}"#,
+                "detections[0].p",
+            ),
+            (r#"{"frame":-1,"view":"original","detections":[]}"#, "frame"),
+            (r#"[0,"original",[]]"#, ""),
             (
                 "{\"frame\":0,\"view\":\"original\",\"detections\":[]}\n{\"frame\":0,\"view\":\"original\",\"detections\":[]}",
                 "frame",
