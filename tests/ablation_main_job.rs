@@ -2,7 +2,6 @@
 //! with every row, writes the results, the plots and the per-row COCO files, and writes the
 //! same bytes with 1 and 2 threads (spec §6: deterministic whatever the thread count).
 
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
@@ -30,31 +29,6 @@ fn run_ablation(out: &Path, threads: usize) -> String {
         String::from_utf8_lossy(&output.stderr)
     );
     String::from_utf8(output.stdout).expect("UTF-8 tables")
-}
-
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).expect("readable dir") {
-            let path = entry.expect("entry").path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.file_name().is_some_and(|n| n == ".ardet-output") {
-                // The marker of a committed output folder (crates/experiment/src/output.rs), not an
-                // output of the ablation.
-                continue;
-            } else {
-                let name = path
-                    .strip_prefix(dir)
-                    .expect("inside")
-                    .to_string_lossy()
-                    .into_owned();
-                out.insert(name, std::fs::read(&path).expect("readable file"));
-            }
-        }
-    }
-    out
 }
 
 #[test]
@@ -85,7 +59,10 @@ fn ablation_prints_both_tables_and_writes_identical_bytes_with_one_and_two_threa
             "row {row} missing:\n{tables}"
         );
     }
-    let (a, b) = (files(&one), files(&two));
+    let (a, b) = (
+        ardet_tests::output_files(&one),
+        ardet_tests::output_files(&two),
+    );
     for name in [
         "results.json",
         "ap_per_configuration.png",
@@ -162,8 +139,8 @@ fn recorded_detections_replay_to_the_same_results_as_the_simulated_detector() {
     let recorded = ablation("recorded", "recorded");
     assert_eq!(recorded, simulated);
     let (a, b) = (
-        files(&dir.path().join("sim")),
-        files(&dir.path().join("recorded")),
+        ardet_tests::output_files(&dir.path().join("sim")),
+        ardet_tests::output_files(&dir.path().join("recorded")),
     );
     assert_eq!(a["results.json"], b["results.json"]);
     assert_eq!(a["results/all.json"], b["results/all.json"]);
@@ -201,7 +178,7 @@ fn the_default_output_is_byte_identical_to_before_the_size_estimators() {
         ("results/sf_ssd.json", 0x046c_f237_e7bc_8d95),
         ("results/ssd.json", 0x3822_edc6_58ba_1e82),
     ];
-    let written = files(&out);
+    let written = ardet_tests::output_files(&out);
     assert_eq!(written.len(), recorded.len(), "{:?}", written.keys());
     for (name, digest) in recorded {
         let bytes = written

@@ -3,7 +3,6 @@
 //! regression to a hang fails here instead of stalling the suite. A panic (exit 101) or an
 //! abort (a signal) never counts as a clear error.
 
-use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
@@ -148,28 +147,6 @@ fn ablation_from(data: &Path, out: &Path) -> Vec<String> {
 
 fn args(v: &[String]) -> Vec<&str> {
     v.iter().map(String::as_str).collect()
-}
-
-/// Every file below `dir` (the commit marker left out) with its bytes.
-fn tree(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).expect("readable dir") {
-            let path = entry.expect("entry").path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.file_name().is_some_and(|n| n != ".ardet-output") {
-                let name = path
-                    .strip_prefix(dir)
-                    .expect("inside")
-                    .display()
-                    .to_string();
-                out.insert(name, std::fs::read(&path).expect("readable file"));
-            }
-        }
-    }
-    out
 }
 
 const REPLAY_LINE: &str = r#"{"camera_center":[0,0,0],"detections":[{"label":"chair","p":0.8,"loc":[1,0,2],"size":[0.7,0.9]}]}"#;
@@ -611,12 +588,12 @@ fn an_output_folder_that_holds_an_input_is_refused() {
 /// never nothing. Writing in place fails this (checked by disabling the staging folder).
 fn killed_runs_leave_a_whole_output(old: &[&str], new: &[&str], out: &Path, n: usize) {
     ok(new);
-    let new_tree = tree(out);
+    let new_tree = ardet_tests::output_files(out);
     let started = Instant::now();
     ok(new);
     let full = started.elapsed();
     ok(old);
-    let old_tree = tree(out);
+    let old_tree = ardet_tests::output_files(out);
     assert!(!old_tree.is_empty() && old_tree != new_tree);
     for k in 0..n {
         // 5 % .. 100 % of the run, the commit at the very end included.
@@ -630,7 +607,7 @@ fn killed_runs_leave_a_whole_output(old: &[&str], new: &[&str], out: &Path, n: u
         std::thread::sleep(at);
         child.kill().ok(); // SIGKILL
         child.wait().ok();
-        let after = tree(out);
+        let after = ardet_tests::output_files(out);
         if after == new_tree {
             ok(old); // the kill came after the commit: put the old output back
         } else {

@@ -101,6 +101,29 @@ impl Rng {
     }
 }
 
+/// Every file below `dir` with its bytes, by path relative to `dir`, the marker of a committed
+/// output folder (`.ardet-output`, not an output of any command) left out.
+pub fn output_files(dir: &Path) -> std::collections::BTreeMap<String, Vec<u8>> {
+    let mut out = std::collections::BTreeMap::new();
+    let mut stack = vec![dir.to_path_buf()];
+    while let Some(d) = stack.pop() {
+        for entry in std::fs::read_dir(&d).expect("readable dir") {
+            let path = entry.expect("entry").path();
+            if path.is_dir() {
+                stack.push(path);
+            } else if path.file_name().is_some_and(|n| n != ".ardet-output") {
+                let name = path
+                    .strip_prefix(dir)
+                    .expect("inside")
+                    .display()
+                    .to_string();
+                out.insert(name, std::fs::read(&path).expect("readable file"));
+            }
+        }
+    }
+    out
+}
+
 /// What the command-line tests share: running the binary, and the data folders beside the
 /// workspace (`../shared/realdata`, `../shared/assets`), whose absence fails the test.
 pub mod cli {

@@ -4,7 +4,6 @@
 //! runs, or with a shard missing, is refused. `--seeds N` reports each seed exactly as a
 //! single run of that seed, plus the spread.
 
-use std::collections::BTreeMap;
 use std::path::Path;
 use std::process::Command;
 
@@ -29,31 +28,8 @@ fn ok(cwd: &Path, args: &[&str]) -> String {
     stdout
 }
 
-fn files(dir: &Path) -> BTreeMap<String, Vec<u8>> {
-    let mut out = BTreeMap::new();
-    let mut stack = vec![dir.to_path_buf()];
-    while let Some(d) = stack.pop() {
-        for entry in std::fs::read_dir(&d).expect("readable dir") {
-            let path = entry.expect("entry").path();
-            if path.is_dir() {
-                stack.push(path);
-            } else if path.file_name().is_some_and(|n| n == ".ardet-output") {
-                // The marker of a committed output folder, not an output.
-                continue;
-            } else {
-                let name = path.strip_prefix(dir).expect("inside");
-                out.insert(
-                    name.to_string_lossy().into_owned(),
-                    std::fs::read(&path).expect("file"),
-                );
-            }
-        }
-    }
-    out
-}
-
 fn assert_same_files(a: &Path, b: &Path) {
-    let (fa, fb) = (files(a), files(b));
+    let (fa, fb) = (ardet_tests::output_files(a), ardet_tests::output_files(b));
     assert_eq!(
         fa.keys().collect::<Vec<_>>(),
         fb.keys().collect::<Vec<_>>(),

@@ -32,7 +32,7 @@ pub enum SynthError {
     },
     /// A bad session file: names the file, the line (1-based, 0 when not line-oriented) and
     /// the field.
-    #[error("{}", format_location(path, *line, field, reason))]
+    #[error("{}", ardet_session::error::format_location(path, *line, field, reason))]
     Format {
         /// The file.
         path: PathBuf,
@@ -109,19 +109,6 @@ pub enum SynthError {
 
 /// `Result` with [`SynthError`].
 pub type Result<T> = std::result::Result<T, SynthError>;
-
-/// `path:line: field: reason`, leaving out a line of 0 (a whole-file document) and an empty
-/// field.
-fn format_location(path: &std::path::Path, line: usize, field: &str, reason: &str) -> String {
-    let mut s = path.display().to_string();
-    if line > 0 {
-        s += &format!(":{line}");
-    }
-    if !field.is_empty() {
-        s += &format!(": {field}");
-    }
-    s + ": " + reason
-}
 
 pub(crate) fn io_err(path: impl Into<PathBuf>) -> impl FnOnce(std::io::Error) -> SynthError {
     let path = path.into();

@@ -62,8 +62,15 @@ pub enum SessionError {
 pub type Result<T> = std::result::Result<T, SessionError>;
 
 /// `path:line: field: reason`, leaving out a line of 0 (a whole-file document) and an empty
-/// field.
-fn format_location(path: &std::path::Path, line: usize, field: &str, reason: &str) -> String {
+/// field: how every file-format error of the project names its place.
+///
+/// ```
+/// use std::path::Path;
+/// use ardet_session::error::format_location;
+/// assert_eq!(format_location(Path::new("f.jsonl"), 3, "p", "bad"), "f.jsonl:3: p: bad");
+/// assert_eq!(format_location(Path::new("s.json"), 0, "", "bad"), "s.json: bad");
+/// ```
+pub fn format_location(path: &std::path::Path, line: usize, field: &str, reason: &str) -> String {
     let mut s = path.display().to_string();
     if line > 0 {
         s += &format!(":{line}");
