@@ -111,3 +111,36 @@ fn recorded_detections_replay_to_the_simulated_detectors_report() -> Result<()> 
     );
     Ok(())
 }
+
+#[test]
+fn sharded_seeds_merge_into_the_unsharded_seeds_report() -> Result<()> {
+    let dir = tempfile::tempdir()?;
+    let with = |shard: Shard| {
+        let mut o = options(shard);
+        o.seeds = 2;
+        o.data.sessions = 2;
+        o
+    };
+    let whole = dir.path().join("whole");
+    std::fs::create_dir(&whole)?;
+    let outcome = run_ablation(&with(Shard::WHOLE), &whole)?;
+    assert!(
+        outcome.stdout.contains("over 2 seeds (0, 1)"),
+        "{}",
+        outcome.stdout
+    );
+    assert!(whole.join("seeds.json").is_file() && whole.join("seed_1/results.json").is_file());
+    let mut parts = Vec::new();
+    for index in [1, 2] {
+        let d = dir.path().join(format!("s{index}"));
+        std::fs::create_dir(&d)?;
+        run_ablation(&with(Shard { index, count: 2 }), &d)?;
+        parts.push(Partial::read(&d)?);
+    }
+    let merged = dir.path().join("merged");
+    std::fs::create_dir(&merged)?;
+    let text = write_ablation_report(&Partial::merge(parts)?, &merged)?.stdout;
+    assert_eq!(text, outcome.stdout);
+    assert_eq!(files(&merged), files(&whole));
+    Ok(())
+}
