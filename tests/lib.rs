@@ -11,9 +11,17 @@ pub const WORKSPACE: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/..");
 
 /// Builds the `ardet` binary (debug) once per test process and returns its path, found
 /// through cargo's JSON artifact messages so that any target dir works.
+///
+/// `ARDET_BINARY=/path/to/ardet` runs that build instead (e.g. an older commit's, to record
+/// the digests of `outputs_unchanged.rs`).
 pub fn ardet_binary() -> PathBuf {
     static BINARY: std::sync::OnceLock<PathBuf> = std::sync::OnceLock::new();
-    BINARY.get_or_init(build_ardet_binary).clone()
+    BINARY
+        .get_or_init(|| match std::env::var_os("ARDET_BINARY") {
+            Some(path) => PathBuf::from(path),
+            None => build_ardet_binary(),
+        })
+        .clone()
 }
 
 fn build_ardet_binary() -> PathBuf {

@@ -11,7 +11,8 @@
 //! (`ablation` on the built-in default is pinned by `ablation_main_job.rs`.)
 //!
 //! `ARDET_RECORD_DIGESTS=1 cargo test -p ardet-tests --test outputs_unchanged` rewrites
-//! `tests/digests/outputs.txt` from the current binary.
+//! `tests/digests/outputs.txt` from the binary under test; `ARDET_BINARY=/path/to/ardet` runs
+//! another build (how the digests were recorded: the binary of 13169ba, built from a clone).
 
 use std::collections::BTreeMap;
 use std::ffi::OsString;
@@ -131,11 +132,15 @@ fn mentions_seconds(line: &str) -> bool {
 fn digests() -> BTreeMap<String, u64> {
     let dir = tempfile::tempdir().expect("tempdir");
     let cwd = dir.path();
-    let assets = shared("assets");
-    let model = shared("models/yolox_nano_416.onnx");
-    let photo = shared("images/jetson-inference_room_0.jpg");
-    let realdata = shared("realdata");
-    let trajectory = shared("trajectories/ARCore_sensor_pose.txt");
+    // Inputs by a relative path through a link, so that outputs that name an input (detect's
+    // lines, ATTRIBUTION.txt) do not depend on where the checkout lies.
+    let target = std::fs::canonicalize(shared("")).expect("../shared beside the workspace");
+    std::os::unix::fs::symlink(&target, cwd.join("shared")).expect("link ../shared");
+    let assets = PathBuf::from("shared/assets");
+    let model = PathBuf::from("shared/models/yolox_nano_416.onnx");
+    let photo = PathBuf::from("shared/images/jetson-inference_room_0.jpg");
+    let realdata = PathBuf::from("shared/realdata");
+    let trajectory = PathBuf::from("shared/trajectories/ARCore_sensor_pose.txt");
     let p = |p: &Path| p.to_str().expect("UTF-8 path").to_owned();
     std::fs::write(cwd.join("stream.jsonl"), replay_stream()).expect("write stream");
 
@@ -263,6 +268,7 @@ fn digests() -> BTreeMap<String, u64> {
         out.insert(format!("{name}.stdout"), fnv1a(kept.join("\n").as_bytes()));
     }
     std::fs::remove_file(cwd.join("stream.jsonl")).expect("remove stream");
+    std::fs::remove_file(cwd.join("shared")).expect("remove the link");
     collect(cwd, cwd, &mut out);
     out
 }
