@@ -16,7 +16,7 @@ use serde_json::{Value, json};
 use crate::error::{Result, SessionError, io_err};
 use crate::format::FORMAT_VERSION;
 use crate::gt::{FrameGt, GtInstance};
-use crate::json::Ctx;
+use crate::lines::{At, category};
 
 /// The COCO document of one view's ground truth; `file_name` gives each frame's image file
 /// (the session's `image` path of that frame).
@@ -62,6 +62,42 @@ pub fn to_json(gt: &[FrameGt], view: &str, file_name: &dyn Fn(u64) -> String) ->
     })
 }
 
+/// A COCO file as [`read`] needs it (the rest of the document is ignored).
+#[derive(serde::Deserialize)]
+struct GtFile {
+    images: Vec<GtImage>,
+    annotations: Vec<GtAnnotation>,
+}
+
+#[derive(serde::Deserialize)]
+struct GtImage {
+    id: u64,
+    width: u32,
+    height: u32,
+}
+
+#[derive(serde::Deserialize)]
+struct GtAnnotation {
+    id: u32,
+    image_id: u64,
+    category_id: Value,
+    bbox: [f64; 4],
+    area: f64,
+    #[serde(default)]
+    ardet: Option<GtExtras>,
+}
+
+/// The `ardet` member: what COCO does not hold about an instance.
+#[derive(serde::Deserialize)]
+struct GtExtras {
+    object_id: u32,
+    visible_fraction: f64,
+    truncated: bool,
+    view_azimuth_rad: f64,
+    distance_m: f64,
+    extent_m: [f64; 3],
+}
+
 /// Writes a COCO file (compact JSON, deterministic).
 pub fn write(
     path: &Path,
@@ -90,74 +126,49 @@ pub fn read(path: &Path) -> Result<Vec<FrameGt>> {
             reason: format!("not valid COCO ground truth ({e})"),
         }
     })?;
-    let root: Value = serde_json::from_str(&text).map_err(|e| SessionError::Format {
-        path: path.to_path_buf(),
-        line: e.line(),
-        field: String::new(),
-        reason: e.to_string(),
-    })?;
-    let c = Ctx { path, line: 0 };
-    let images = c
-        .get(&root, "", "images")?
-        .as_array()
-        .ok_or_else(|| c.err("images", "not an array".into()))?;
-    let mut frames: Vec<FrameGt> = Vec::with_capacity(images.len());
-    for (i, im) in images.iter().enumerate() {
-        let f = format!("images[{i}]");
-        frames.push(FrameGt {
-            frame_index: c.u64(c.get(im, &f, "id")?, &format!("{f}.id"))?,
-            width: c.u32(c.get(im, &f, "width")?, &format!("{f}.width"))?,
-            height: c.u32(c.get(im, &f, "height")?, &format!("{f}.height"))?,
+    let at = At { path, line: 0 };
+    let file: GtFile = at.parse(&text)?;
+    let mut frames: Vec<FrameGt> = file
+        .images
+        .iter()
+        .map(|im| FrameGt {
+            frame_index: im.id,
+            width: im.width,
+            height: im.height,
             instances: Vec::new(),
-        });
-    }
-    let anns = c
-        .get(&root, "", "annotations")?
-        .as_array()
-        .ok_or_else(|| c.err("annotations", "not an array".into()))?;
-    for (i, a) in anns.iter().enumerate() {
+        })
+        .collect();
+    for (i, a) in file.annotations.iter().enumerate() {
         let f = format!("annotations[{i}]");
-        let image_id = c.u64(c.get(a, &f, "image_id")?, &format!("{f}.image_id"))?;
-        let bbox = c.vec_n::<4>(c.get(a, &f, "bbox")?, &format!("{f}.bbox"))?;
-        let bbox = BBox::from_xywh(bbox[0], bbox[1], bbox[2], bbox[3])
-            .map_err(|e| c.err(&format!("{f}.bbox"), e.to_string()))?;
-        let category = c.category(c.get(a, &f, "category_id")?, &format!("{f}.category_id"))?;
-        let area_px = c.f64(c.get(a, &f, "area")?, &format!("{f}.area"))?;
-        let id = c.u32(c.get(a, &f, "id")?, &format!("{f}.id"))?;
+        let [x, y, w, h] = a.bbox;
+        let bbox =
+            BBox::from_xywh(x, y, w, h).map_err(|e| at.err(&format!("{f}.bbox"), e.to_string()))?;
+        let category = category(at, &a.category_id, &format!("{f}.category_id"))?;
         let mut g = GtInstance {
-            object_id: id,
+            object_id: a.id,
             category,
             bbox,
-            area_px,
+            area_px: a.area,
             visible_fraction: 1.0,
             truncated: false,
             view_azimuth_rad: 0.0,
             distance_m: 0.0,
             extent_m: [0.0; 3],
         };
-        if let Some(x) = a.get("ardet") {
-            let p = format!("{f}.ardet");
-            g.object_id = c.u32(c.get(x, &p, "object_id")?, &format!("{p}.object_id"))?;
-            g.visible_fraction = c.f64(
-                c.get(x, &p, "visible_fraction")?,
-                &format!("{p}.visible_fraction"),
-            )?;
-            g.truncated = c
-                .get(x, &p, "truncated")?
-                .as_bool()
-                .ok_or_else(|| c.err(&format!("{p}.truncated"), "expected a boolean".into()))?;
-            g.view_azimuth_rad = c.f64(
-                c.get(x, &p, "view_azimuth_rad")?,
-                &format!("{p}.view_azimuth_rad"),
-            )?;
-            g.distance_m = c.f64(c.get(x, &p, "distance_m")?, &format!("{p}.distance_m"))?;
-            g.extent_m = c.vec_n::<3>(c.get(x, &p, "extent_m")?, &format!("{p}.extent_m"))?;
+        if let Some(x) = &a.ardet {
+            g.object_id = x.object_id;
+            g.visible_fraction = x.visible_fraction;
+            g.truncated = x.truncated;
+            g.view_azimuth_rad = x.view_azimuth_rad;
+            g.distance_m = x.distance_m;
+            g.extent_m = x.extent_m;
         }
+        let image_id = a.image_id;
         let frame = frames
             .iter_mut()
             .find(|fr| fr.frame_index == image_id)
             .ok_or_else(|| {
-                c.err(
+                at.err(
                     &format!("{f}.image_id"),
                     format!("no image with id {image_id}"),
                 )

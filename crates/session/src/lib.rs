@@ -43,6 +43,7 @@ pub mod format;
 pub mod gt;
 pub mod image;
 mod json;
+mod lines;
 pub mod session;
 
 pub use ardet_core::View;

@@ -39,17 +39,16 @@ use std::io::Write;
 use std::path::{Path, PathBuf};
 
 use ardet_core::{ArFrame, Category, Gravity, Intrinsics};
-use nalgebra::{Isometry3, Point3, Quaternion, Translation3, UnitQuaternion, Vector3};
+use nalgebra::{Isometry3, Point3, Vector3};
 use serde_json::{Value, json};
 
 use crate::error::{Result, SessionError, io_err};
 use crate::format::{
     FORMAT_NAME, FORMAT_VERSION, check_safe_path, depth_file_name, image_file_name,
-    unsafe_relative_path,
 };
 use crate::gt::FrameGt;
 use crate::image::{DepthMap, RgbImage, read_depth_png, read_png, write_depth_png, write_png};
-use crate::json::{Ctx, kind};
+use crate::lines::{At, FormatLine, FrameLine, HeaderFile};
 
 /// How the user held the phone (recorded per synthetic frame in `truth.hold`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -382,18 +381,14 @@ impl Session {
         let hp = dir.join("session.json");
         let text = ardet_core::limits::read_text_file(&hp, ardet_core::limits::MAX_TEXT_FILE_BYTES)
             .map_err(io_err(&hp))?;
-        let root: Value = serde_json::from_str(&text).map_err(|e| SessionError::Format {
-            path: hp.clone(),
-            line: e.line(),
-            field: String::new(),
-            reason: e.to_string(),
-        })?;
-        let c = Ctx { path: &hp, line: 0 };
-        let format = c.str(c.get(&root, "", "format")?, "format")?;
-        if format != FORMAT_NAME {
-            return Err(c.err("format", format!("{format:?} is not {FORMAT_NAME:?}")));
+        let at = At { path: &hp, line: 0 };
+        if !text.trim_start().starts_with('{') {
+            return Err(at.err("", "expected a JSON object".into()));
         }
-        let version = c.u64(c.get(&root, "", "version")?, "version")?;
+        let FormatLine { format, version } = at.parse(&text)?;
+        if format != FORMAT_NAME {
+            return Err(at.err("format", format!("{format:?} is not {FORMAT_NAME:?}")));
+        }
         if version != FORMAT_VERSION {
             return Err(SessionError::Version {
                 path: hp.clone(),
@@ -401,40 +396,9 @@ impl Session {
                 supported: FORMAT_VERSION,
             });
         }
-        let intrinsics = c.intrinsics(c.get(&root, "", "intrinsics")?, "intrinsics")?;
-        let seed = root.get("seed").map(|v| c.u64(v, "seed")).transpose()?;
-        let dataset = match root.get("dataset") {
-            None | Some(Value::Null) => None,
-            Some(v) => Some(c.str(v, "dataset")?.to_owned()),
-        };
-        let room_size_m = root
-            .get("room_size_m")
-            .map(|v| c.vec_n::<3>(v, "room_size_m"))
-            .transpose()?;
-        let mut objects = Vec::new();
-        if let Some(objs) = root.get("objects") {
-            let arr = objs
-                .as_array()
-                .ok_or_else(|| c.err("objects", "not an array".into()))?;
-            for (i, o) in arr.iter().enumerate() {
-                let f = format!("objects[{i}]");
-                objects.push(ObjectInfo {
-                    id: c.u32(c.get(o, &f, "id")?, &format!("{f}.id"))?,
-                    name: c
-                        .str(c.get(o, &f, "name")?, &format!("{f}.name"))?
-                        .to_owned(),
-                    category: match c.get(o, &f, "category")? {
-                        Value::Null => None,
-                        v => Some(c.category(v, &format!("{f}.category"))?),
-                    },
-                    extent_m: c.vec_n::<3>(c.get(o, &f, "extent_m")?, &format!("{f}.extent_m"))?,
-                    world_from_object: c.pose(
-                        c.get(o, &f, "world_from_object")?,
-                        &format!("{f}.world_from_object"),
-                    )?,
-                });
-            }
-        }
+        let header: HeaderFile = at.parse(&text)?;
+        let (intrinsics, objects) = header.model(at)?;
+        let (seed, dataset, room_size_m) = (header.seed, header.dataset, header.room_size_m);
         let fp = dir.join("frames.jsonl");
         let file = std::fs::File::open(&fp).map_err(io_err(&fp))?;
         let mut frames: Vec<SessionFrame> = Vec::new();
@@ -453,19 +417,35 @@ impl Session {
             if line.trim().is_empty() {
                 continue;
             }
-            let c = Ctx {
+            let at = At {
                 path: &fp,
                 line: line_no,
             };
-            let v: Value = serde_json::from_str(&line)
-                .map_err(|e| c.err("", format!("invalid JSON (truncated line?): {e}")))?;
-            let mut frame = c.frame(&v)?;
+            if !line.trim_start().starts_with('{') {
+                return Err(at.err("", "expected a JSON object".into()));
+            }
+            let parsed: FrameLine = at.parse(&line).map_err(|e| match e {
+                // A line cut short reads as JSON ending early: say so.
+                SessionError::Format {
+                    path,
+                    line,
+                    field,
+                    reason,
+                } if reason.contains("EOF while parsing") => SessionError::Format {
+                    path,
+                    line,
+                    field,
+                    reason: format!("{reason} (truncated line?)"),
+                },
+                other => other,
+            })?;
+            let (mut frame, depth) = parsed.model(at)?;
             // Lookups go by index (COCO image ids, recorded detections): a duplicate or a
             // step back would silently pair a frame with another frame's data.
             if let Some(prev) = frames.last()
                 && frame.index <= prev.index
             {
-                return Err(c.err(
+                return Err(at.err(
                     "index",
                     format!(
                         "{} after {}: frame indices must be unique and increasing",
@@ -476,13 +456,13 @@ impl Session {
             if load_images && let Some(rel) = &frame.image_path {
                 frame.image = Some(read_png(&dir.join(rel))?);
             }
-            if let Some((rel, k)) = c.depth_decl(&v)? {
-                frame.depth = Some(c.depth_map(dir, &rel, k)?);
+            if let Some((rel, k)) = depth {
+                frame.depth = Some(depth_map(at, dir, &rel, k)?);
                 frame.depth_path = Some(rel);
             }
             frames.push(frame);
         }
-        let n_frames = c.u64(c.get(&root, "", "n_frames")?, "n_frames")?;
+        let n_frames = header.n_frames;
         if n_frames != frames.len() as u64 {
             return Err(SessionError::Format {
                 path: fp,
@@ -527,184 +507,28 @@ fn with_path(e: SessionError, path: &Path, line: usize) -> SessionError {
     }
 }
 
-impl Ctx<'_> {
-    pub(crate) fn intrinsics(&self, v: &Value, field: &str) -> Result<Intrinsics> {
-        let g = |n: &str| self.get(v, field, n);
-        let k = Intrinsics {
-            fx: self.f64(g("fx")?, &format!("{field}.fx"))?,
-            fy: self.f64(g("fy")?, &format!("{field}.fy"))?,
-            cx: self.f64(g("cx")?, &format!("{field}.cx"))?,
-            cy: self.f64(g("cy")?, &format!("{field}.cy"))?,
-            width: self.u32(g("width")?, &format!("{field}.width"))?,
-            height: self.u32(g("height")?, &format!("{field}.height"))?,
-        };
-        k.validate().map_err(|e| self.err(field, e.to_string()))?;
-        Ok(k)
+/// Loads a declared depth map, checking its size against the declared intrinsics.
+fn depth_map(at: At<'_>, dir: &Path, rel: &str, k: Intrinsics) -> Result<DepthMap> {
+    let p = dir.join(rel);
+    let (w, h, data_m) = read_depth_png(&p).map_err(|e| match e {
+        SessionError::Image { reason, .. } => at.err("depth.path", format!("{rel}: {reason}")),
+        SessionError::Io { source, .. } => at.err("depth.path", format!("{rel}: {source}")),
+        other => other,
+    })?;
+    if w != k.width {
+        return Err(at.err(
+            "depth.intrinsics.width",
+            format!("{rel} is {w} px wide, the frame declares {}", k.width),
+        ));
     }
-
-    pub(crate) fn pose(&self, v: &Value, field: &str) -> Result<Isometry3<f64>> {
-        let q = self.vec_n::<4>(
-            self.get(v, field, "rotation_xyzw")?,
-            &format!("{field}.rotation_xyzw"),
-        )?;
-        let t = self.vec_n::<3>(
-            self.get(v, field, "translation_m")?,
-            &format!("{field}.translation_m"),
-        )?;
-        let quat = Quaternion::new(q[3], q[0], q[1], q[2]);
-        let norm = quat.norm();
-        if (norm - 1.0).abs() > 1e-3 {
-            return Err(self.err(
-                &format!("{field}.rotation_xyzw"),
-                format!("quaternion norm {norm} is not 1"),
-            ));
-        }
-        Ok(Isometry3::from_parts(
-            Translation3::new(t[0], t[1], t[2]),
-            UnitQuaternion::from_quaternion(quat),
-        ))
+    if h != k.height {
+        return Err(at.err(
+            "depth.intrinsics.height",
+            format!("{rel} is {h} px high, the frame declares {}", k.height),
+        ));
     }
-
-    /// The `depth` declaration of a frame line: `(path, K_d)`, `None` when absent or null.
-    fn depth_decl(&self, v: &Value) -> Result<Option<(String, Intrinsics)>> {
-        let d = match v.get("depth") {
-            None | Some(Value::Null) => return Ok(None),
-            Some(d) => d,
-        };
-        let rel = self.str(self.get(d, "depth", "path")?, "depth.path")?;
-        self.safe_path(rel, "depth.path")?;
-        let k = self.intrinsics(self.get(d, "depth", "intrinsics")?, "depth.intrinsics")?;
-        Ok(Some((rel.to_owned(), k)))
-    }
-
-    /// Loads a declared depth map, checking its size against the declared intrinsics.
-    fn depth_map(&self, dir: &Path, rel: &str, k: Intrinsics) -> Result<DepthMap> {
-        let p = dir.join(rel);
-        let (w, h, data_m) = read_depth_png(&p).map_err(|e| match e {
-            SessionError::Image { reason, .. } => {
-                self.err("depth.path", format!("{rel}: {reason}"))
-            }
-            SessionError::Io { source, .. } => self.err("depth.path", format!("{rel}: {source}")),
-            other => other,
-        })?;
-        if w != k.width {
-            return Err(self.err(
-                "depth.intrinsics.width",
-                format!("{rel} is {w} px wide, the frame declares {}", k.width),
-            ));
-        }
-        if h != k.height {
-            return Err(self.err(
-                "depth.intrinsics.height",
-                format!("{rel} is {h} px high, the frame declares {}", k.height),
-            ));
-        }
-        Ok(DepthMap {
-            intrinsics: k,
-            data_m,
-        })
-    }
-
-    fn safe_path(&self, rel: &str, field: &str) -> Result<()> {
-        match unsafe_relative_path(rel) {
-            None => Ok(()),
-            Some(why) => Err(self.err(
-                field,
-                format!("{rel:?}: {why} (session paths stay inside the session folder)"),
-            )),
-        }
-    }
-
-    fn frame(&self, v: &Value) -> Result<SessionFrame> {
-        let index = self.u64(self.get(v, "", "index")?, "index")?;
-        let timestamp_s = self.f64(self.get(v, "", "timestamp_s")?, "timestamp_s")?;
-        let world_from_camera =
-            self.pose(self.get(v, "", "world_from_camera")?, "world_from_camera")?;
-        let g = self.get(v, "", "gravity")?;
-        let gravity = match (g.get("in_camera"), g.get("in_world")) {
-            (Some(x), None) => {
-                Gravity::InCamera(Vector3::from(self.vec_n::<3>(x, "gravity.in_camera")?))
-            }
-            (None, Some(x)) => {
-                Gravity::InWorld(Vector3::from(self.vec_n::<3>(x, "gravity.in_world")?))
-            }
-            _ => {
-                return Err(self.err(
-                    "gravity",
-                    "expected exactly one of in_camera, in_world".into(),
-                ));
-            }
-        };
-        gravity
-            .validate()
-            .map_err(|e| self.err("gravity", e.to_string()))?;
-        let pts = self.get(v, "", "points_in_world")?;
-        let arr = pts.as_array().ok_or_else(|| {
-            self.err(
-                "points_in_world",
-                format!("expected an array, found {}", kind(pts)),
-            )
-        })?;
-        let mut points_in_world = Vec::with_capacity(arr.len());
-        for (i, p) in arr.iter().enumerate() {
-            points_in_world.push(Point3::from(
-                self.vec_n::<3>(p, &format!("points_in_world[{i}]"))?,
-            ));
-        }
-        let image_path = match v.get("image") {
-            None | Some(Value::Null) => None,
-            Some(x) => {
-                let rel = self.str(x, "image")?;
-                self.safe_path(rel, "image")?;
-                Some(rel.to_owned())
-            }
-        };
-        let truth = match v.get("truth") {
-            None | Some(Value::Null) => None,
-            Some(t) => Some(FrameTruth {
-                world_from_camera: self.pose(
-                    self.get(t, "truth", "world_from_camera")?,
-                    "truth.world_from_camera",
-                )?,
-                vio_from_true: self.pose(
-                    self.get(t, "truth", "vio_from_true")?,
-                    "truth.vio_from_true",
-                )?,
-                roll_rad: self.f64(self.get(t, "truth", "roll_rad")?, "truth.roll_rad")?,
-                upright_roll_rad: self.f64(
-                    self.get(t, "truth", "upright_roll_rad")?,
-                    "truth.upright_roll_rad",
-                )?,
-                gravity_in_camera: Vector3::from(self.vec_n::<3>(
-                    self.get(t, "truth", "gravity_in_camera")?,
-                    "truth.gravity_in_camera",
-                )?),
-                hold: match self.str(self.get(t, "truth", "hold")?, "truth.hold")? {
-                    "portrait" => HoldMode::Portrait,
-                    "landscape" => HoldMode::Landscape,
-                    "landscape_flipped" => HoldMode::LandscapeFlipped,
-                    "tilted" => HoldMode::Tilted,
-                    other => {
-                        return Err(self.err("truth.hold", format!("unknown hold mode {other:?}")));
-                    }
-                },
-                upright_intrinsics: self.intrinsics(
-                    self.get(t, "truth", "upright_intrinsics")?,
-                    "truth.upright_intrinsics",
-                )?,
-            }),
-        };
-        Ok(SessionFrame {
-            index,
-            timestamp_s,
-            world_from_camera,
-            gravity,
-            points_in_world,
-            image_path,
-            image: None,
-            depth_path: None,
-            depth: None,
-            truth,
-        })
-    }
+    Ok(DepthMap {
+        intrinsics: k,
+        data_m,
+    })
 }
