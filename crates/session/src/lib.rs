@@ -44,6 +44,7 @@ pub mod gt;
 pub mod image;
 mod json;
 mod lines;
+mod model;
 pub mod session;
 
 pub use ardet_core::View;
@@ -54,4 +55,5 @@ pub use format::{
 };
 pub use gt::{FrameGt, GtInstance};
 pub use image::{DepthMap, RgbImage};
-pub use session::{FrameTruth, HoldMode, ObjectInfo, Session, SessionFrame};
+pub use model::{FrameTruth, HoldMode, ObjectInfo, SessionFrame};
+pub use session::Session;

@@ -12,7 +12,7 @@ use serde_json::Value;
 
 use crate::error::{Result, SessionError};
 use crate::format::unsafe_relative_path;
-use crate::session::{FrameTruth, HoldMode, ObjectInfo, SessionFrame};
+use crate::model::{FrameTruth, HoldMode, ObjectInfo, SessionFrame};
 
 /// Where a value sits: the file, the line (0 for whole-file documents).
 #[derive(Clone, Copy)]
