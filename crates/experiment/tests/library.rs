@@ -144,3 +144,20 @@ fn sharded_seeds_merge_into_the_unsharded_seeds_report() -> Result<()> {
     assert_eq!(files(&merged), files(&whole));
     Ok(())
 }
+
+#[test]
+fn the_harness_records_what_synth_records() -> Result<()> {
+    use ardet_experiment::detection_pass::record_session;
+    use ardet_experiment::{AblationSetup, DetectorChoice};
+    let config = options(Shard::WHOLE).data.synth_config();
+    let session = ardet_synth::generate::generate_session(3, &config)?;
+    let setup = AblationSetup::new(
+        DetectorChoice::Sim(Box::default()),
+        ardet_scale::ScaleDb::shipped(),
+    );
+    let ours = record_session(&setup, &session, 0)?;
+    let synth = ardet_synth::sim_detector::record_session(&Default::default(), &session, 0)?;
+    assert_eq!(ours, synth);
+    assert!(ours.has_view(ardet_core::View::Original) && ours.has_view(ardet_core::View::Upright));
+    Ok(())
+}
