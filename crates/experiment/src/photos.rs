@@ -10,7 +10,7 @@ use ardet_core::nalgebra::{Isometry3, Vector3};
 use ardet_core::{ArFrame, BBox, Category, Gravity, ImageView, Intrinsics, Pipeline};
 use ardet_detect::{OnnxDetector, OutputLayout};
 use ardet_session::RgbImage;
-use ardet_session::draw::{category_colour, draw_label, draw_rect};
+use ardet_session::draw::draw_box;
 
 /// One detection as `ardet detect` reports it.
 #[derive(Debug, Clone, Copy)]
@@ -95,17 +95,8 @@ pub fn overlay(pixels: &[u8], w: u32, h: u32, detections: &[Reported]) -> RgbIma
         data: pixels.to_vec(),
     };
     for d in detections {
-        let c = category_colour(d.label);
-        let (x0, y0, x1, y1) = (
-            d.bbox.x0.round() as i64,
-            d.bbox.y0.round() as i64,
-            d.bbox.x1.round() as i64,
-            d.bbox.y1.round() as i64,
-        );
-        draw_rect(&mut img, x0, y0, x1, y1, 2, c);
         let label = format!("{} {}", d.label.name(), (d.p * 100.0).round() as i64);
-        let ly = if y0 >= 9 { y0 - 9 } else { y0 };
-        draw_label(&mut img, x0, ly, &label, [0, 0, 0], c);
+        draw_box(&mut img, &d.bbox, d.label, &label);
     }
     img
 }
@@ -176,6 +167,7 @@ pub fn json_line(image: &Path, roll_deg: f64, dets: &[Reported]) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use ardet_session::draw::category_colour;
     use std::path::PathBuf;
 
     #[test]

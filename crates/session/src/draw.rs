@@ -1,7 +1,7 @@
 //! Ground-truth overlays: boxes and labels drawn on renders (original or upright view), and
 //! the bilinear warp that makes the upright image from the original render.
 
-use ardet_core::Category;
+use ardet_core::{BBox, Category};
 use nalgebra::{Affine2, Point2};
 
 use crate::error::{Result, SessionError};
@@ -118,19 +118,25 @@ pub fn draw_label(img: &mut RgbImage, x: i64, y: i64, text: &str, fg: [u8; 3], b
     w
 }
 
+/// Draws one box (2 px, in the category's colour) with `label` on a tab above its top-left
+/// corner (inside the box when there is no room above).
+pub fn draw_box(img: &mut RgbImage, bbox: &BBox, category: Category, label: &str) {
+    let c = category_colour(category);
+    let (x0, y0, x1, y1) = (
+        bbox.x0.round() as i64,
+        bbox.y0.round() as i64,
+        bbox.x1.round() as i64,
+        bbox.y1.round() as i64,
+    );
+    draw_rect(img, x0, y0, x1, y1, 2, c);
+    let ly = if y0 >= 9 { y0 - 9 } else { y0 };
+    draw_label(img, x0, ly, label, [0, 0, 0], c);
+}
+
 /// Draws every instance's box and its category name.
 pub fn draw_instances(img: &mut RgbImage, instances: &[GtInstance]) {
     for g in instances {
-        let c = category_colour(g.category);
-        let (x0, y0, x1, y1) = (
-            g.bbox.x0.round() as i64,
-            g.bbox.y0.round() as i64,
-            g.bbox.x1.round() as i64,
-            g.bbox.y1.round() as i64,
-        );
-        draw_rect(img, x0, y0, x1, y1, 2, c);
-        let ly = if y0 >= 9 { y0 - 9 } else { y0 };
-        draw_label(img, x0, ly, g.category.name(), [0, 0, 0], c);
+        draw_box(img, &g.bbox, g.category, g.category.name());
     }
 }
 
