@@ -127,6 +127,30 @@ fn mentions_seconds(line: &str) -> bool {
         .any(|w| w[0].parse::<f64>().is_ok() && w[1].trim_end_matches([',', ')', ';']) == "s")
 }
 
+/// `detect`'s JSON line with every fractional number rounded to 3 decimals: ONNX Runtime picks
+/// its kernels by CPU (AVX2 or AVX-512), so a score's last bits differ from machine to
+/// machine; the overlay PNG it writes (boxes on whole pixels) is digested as it is.
+fn round_scores(line: &str) -> String {
+    fn round(v: &mut serde_json::Value) {
+        match v {
+            serde_json::Value::Number(n) if n.is_f64() => {
+                let x = n.as_f64().unwrap_or(f64::NAN);
+                *v = serde_json::json!(format!("{x:.3}"));
+            }
+            serde_json::Value::Array(a) => a.iter_mut().for_each(round),
+            serde_json::Value::Object(o) => o.values_mut().for_each(round),
+            _ => {}
+        }
+    }
+    match serde_json::from_str::<serde_json::Value>(line) {
+        Ok(mut v) => {
+            round(&mut v);
+            v.to_string()
+        }
+        Err(_) => line.to_owned(),
+    }
+}
+
 /// Runs every command and returns the digest of every file it wrote and of its standard
 /// output (`<command>.stdout`).
 fn digests() -> BTreeMap<String, u64> {
@@ -260,10 +284,17 @@ fn digests() -> BTreeMap<String, u64> {
     for (name, a) in &commands {
         let stdout = run(cwd, a);
         // Lines with wall-clock times are not outputs.
-        let kept: Vec<&str> = std::str::from_utf8(&stdout)
+        let kept: Vec<String> = std::str::from_utf8(&stdout)
             .expect("UTF-8 output")
             .lines()
             .filter(|l| !mentions_seconds(l))
+            .map(|l| {
+                if *name == "detect" {
+                    round_scores(l)
+                } else {
+                    l.to_owned()
+                }
+            })
             .collect();
         out.insert(format!("{name}.stdout"), fnv1a(kept.join("\n").as_bytes()));
     }
