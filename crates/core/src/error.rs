@@ -104,6 +104,16 @@ pub enum Error {
         /// Bytes given.
         len: usize,
     },
+    /// A plane of an image whose stride or size does not fit its declared dimensions.
+    #[error("image plane {plane}: {field} {reason}")]
+    ImagePlane {
+        /// The plane: `y`, `u`, `v` or `uv` (the interleaved chroma of NV12/NV21).
+        plane: &'static str,
+        /// The field at fault: `data`, `row_stride`, `pixel_stride` or `width/height`.
+        field: &'static str,
+        /// What is wrong, with the numbers.
+        reason: String,
+    },
     /// A depth buffer whose length does not match its declared size.
     #[error("depth buffer holds {len} values, but {width}x{height} needs {needed}")]
     DepthSize {

@@ -5,6 +5,7 @@ use nalgebra::{Isometry3, Point3, Vector3};
 use crate::camera::Intrinsics;
 use crate::conventions::validate_isometry;
 use crate::error::{Error, Result, check_finite};
+use crate::image::ImageView;
 
 /// The direction of gravity (pointing down), in the world or in the camera frame.
 ///
@@ -82,80 +83,6 @@ impl Gravity {
         v.try_normalize(0.0).ok_or_else(|| Error::ZeroVector {
             field: "gravity".into(),
         })
-    }
-}
-
-/// A borrowed interleaved RGB8 image (row-major, `stride` bytes per row).
-#[derive(Debug, Clone, Copy)]
-pub struct ImageView<'a> {
-    data: &'a [u8],
-    width: u32,
-    height: u32,
-    stride: usize,
-}
-
-impl<'a> ImageView<'a> {
-    /// A tightly packed RGB8 view (`stride = 3 · width`).
-    pub fn rgb8(data: &'a [u8], width: u32, height: u32) -> Result<Self> {
-        Self::rgb8_with_stride(data, width, height, 3 * width as usize)
-    }
-
-    /// An RGB8 view with an explicit row stride in bytes (≥ `3 · width`).
-    pub fn rgb8_with_stride(
-        data: &'a [u8],
-        width: u32,
-        height: u32,
-        stride: usize,
-    ) -> Result<Self> {
-        let row = 3 * width as usize;
-        // Checked: a hostile stride or height must not wrap into a small `needed`.
-        let needed = match height {
-            0 => Some(0),
-            h => stride
-                .checked_mul(h as usize - 1)
-                .and_then(|n| n.checked_add(row)),
-        };
-        if width == 0 || height == 0 || stride < row || needed.is_none_or(|n| data.len() < n) {
-            return Err(Error::ImageSize {
-                width,
-                height,
-                stride,
-                needed: needed.unwrap_or(usize::MAX),
-                len: data.len(),
-            });
-        }
-        Ok(ImageView {
-            data,
-            width,
-            height,
-            stride,
-        })
-    }
-
-    /// Width in pixels.
-    pub fn width(&self) -> u32 {
-        self.width
-    }
-
-    /// Height in pixels.
-    pub fn height(&self) -> u32 {
-        self.height
-    }
-
-    /// Row stride in bytes.
-    pub fn stride(&self) -> usize {
-        self.stride
-    }
-
-    /// The raw bytes (at least `stride · (height − 1) + 3 · width`).
-    pub fn data(&self) -> &'a [u8] {
-        self.data
-    }
-
-    /// One row of `3 · width` bytes.
-    pub fn row(&self, y: u32) -> &'a [u8] {
-        let start = y as usize * self.stride;
-        &self.data[start..start + 3 * self.width as usize]
     }
 }
 

@@ -58,6 +58,7 @@ mod detection;
 mod error;
 mod frame;
 pub mod hash;
+mod image;
 pub mod limits;
 mod pipeline;
 mod scale_range;
@@ -70,7 +71,11 @@ pub use category::Category;
 pub use conventions::{ArMatrix, from_arcore, from_arkit};
 pub use detection::{Detection, FusedDetection, Geometry, ScaleAssessment, UprightView};
 pub use error::{Error, Result, StageKind};
-pub use frame::{ArFrame, DepthView, Gravity, ImageView};
+pub use frame::{ArFrame, DepthView, Gravity};
+pub use image::{
+    ImageView, PixelFormat, Pixels, Plane, YUV_SHIFT, YuvCoefficients, YuvColor, YuvMatrix,
+    YuvRange,
+};
 pub use pipeline::{BoxedPipeline, FrameOutput, Pipeline};
 pub use scale_range::{ScaleRange, ScaleTable};
 pub use stage::{

@@ -75,14 +75,25 @@ impl Resizer {
         if self.row_of[slot] == Some(y) {
             return;
         }
-        let src = image.row(y as u32);
         let row = &mut self.rows[slot];
         row.clear();
-        for t in &self.x_taps {
-            for c in 0..3 {
-                let a = src[3 * t.index + c] as i32;
-                let b = src[3 * t.next + c] as i32;
-                row.push(a * t.w0 + b * t.w1);
+        if let Some(src) = image.rgb8_row(y as u32) {
+            for t in &self.x_taps {
+                for c in 0..3 {
+                    let a = src[3 * t.index + c] as i32;
+                    let b = src[3 * t.next + c] as i32;
+                    row.push(a * t.w0 + b * t.w1);
+                }
+            }
+        } else {
+            // Other layouts (RGBA, BGRA, YUV): the same sums over each tap's RGB value, so the
+            // result is `cv2.resize` of the converted image.
+            for t in &self.x_taps {
+                let a = image.rgb_at(t.index as u32, y as u32);
+                let b = image.rgb_at(t.next as u32, y as u32);
+                for c in 0..3 {
+                    row.push(a[c] as i32 * t.w0 + b[c] as i32 * t.w1);
+                }
             }
         }
         self.row_of[slot] = Some(y);

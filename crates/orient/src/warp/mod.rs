@@ -53,6 +53,7 @@
 // One job per file: `plan` splits each output row into pad, border band and fast span
 // (the fixed-point and interval maths); `scalar` is the portable kernel; `x86` the SSE2 and
 // SSSE3 kernels; `sink` where a row's values go (RGB8, NCHW or NHWC `f32`).
+mod formats;
 mod plan;
 mod scalar;
 mod sink;
@@ -302,3 +303,6 @@ fn check_len(field: &str, expected: Option<usize>, got: usize) -> Result<(), Ori
 
 #[cfg(test)]
 mod tests;
+
+#[cfg(test)]
+mod format_tests;

@@ -5,7 +5,7 @@
 
 use std::ops::Range;
 
-use ardet_core::ImageView;
+use ardet_core::{ImageView, PixelFormat, Pixels};
 use nalgebra::Affine2;
 
 use crate::error::OrientError;
@@ -34,6 +34,10 @@ const MAX_STEP: f64 = (1u64 << 24) as f64;
 
 /// The source image and `src_from_dst` (continuous pixel coordinates), validated.
 pub(super) struct Geometry<'a> {
+    /// The source's planes; `data`/`stride` are the packed bytes when `rgb8` is true.
+    pub(super) pixels: Pixels<'a>,
+    /// Whether the source is packed RGB8 (the vector kernels' layout).
+    rgb8: bool,
     pub(super) data: &'a [u8],
     pub(super) stride: usize,
     pub(super) width: i64,
@@ -49,7 +53,7 @@ pub(super) struct Geometry<'a> {
 /// `safe`, the fast path in `safe`. Source coordinates of column `i` are
 /// `x_ref + (i − i_ref)·step` (fixed point, index space: pixel centres at integers).
 pub(super) struct RowPlan {
-    valid: Range<usize>,
+    pub(super) valid: Range<usize>,
     pub(super) safe: Range<usize>,
     i_ref: usize,
     x_ref: i64,
@@ -152,6 +156,8 @@ impl<'a> Geometry<'a> {
             }
         }
         Ok(Geometry {
+            pixels: src.pixels(),
+            rgb8: src.format() == PixelFormat::Rgb8,
             data: src.data(),
             stride: src.stride(),
             width: src.width() as i64,
@@ -180,9 +186,13 @@ impl<'a> Geometry<'a> {
                 continue;
             };
             sink.pad(0..plan.valid.start);
-            self.clamped(&plan, plan.valid.start..plan.safe.start, &mut sink);
-            self.fast(&plan, &mut sink);
-            self.clamped(&plan, plan.safe.end..plan.valid.end, &mut sink);
+            if self.rgb8 {
+                self.clamped(&plan, plan.valid.start..plan.safe.start, &mut sink);
+                self.fast(&plan, &mut sink);
+                self.clamped(&plan, plan.safe.end..plan.valid.end, &mut sink);
+            } else {
+                self.fill_taps(&plan, plan.valid.clone(), &mut sink);
+            }
             sink.pad(plan.valid.end..out_width);
         }
     }

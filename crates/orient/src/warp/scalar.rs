@@ -70,7 +70,7 @@ fn load8(data: &[u8], o: usize) -> [u8; 8] {
 /// which is the four-weight sum
 /// `(tl·(128−wx)(128−wy) + tr·wx(128−wy) + bl·(128−wx)wy + br·wx·wy + 2^13) >> 14`, exactly.
 #[inline(always)]
-fn lerp2(tl: u8, tr: u8, bl: u8, br: u8, wx: i16, wy: i16) -> u8 {
+pub(super) fn lerp2(tl: u8, tr: u8, bl: u8, br: u8, wx: i16, wy: i16) -> u8 {
     let t = ((tl as i16) << WEIGHT_BITS) + (tr as i16 - tl as i16) * wx;
     let b = ((bl as i16) << WEIGHT_BITS) + (br as i16 - bl as i16) * wx;
     ((((t as i32) << WEIGHT_BITS) + (b - t) as i32 * wy as i32 + ROUND) >> (2 * WEIGHT_BITS)) as u8
