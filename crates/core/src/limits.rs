@@ -52,6 +52,9 @@ pub const MAX_THREADS: usize = 256;
 pub const MAX_LINE_BYTES: usize = 16 << 20;
 /// Largest number of detections in one frame.
 pub const MAX_DETECTIONS_PER_FRAME: usize = 10_000;
+/// Points of one frame handed over through the C ABI (ARCore and ARKit give a few hundred to a
+/// few thousand; a dense depth back-projection of 256x192 is 49,152).
+pub const MAX_POINTS_PER_FRAME: usize = 1 << 22;
 /// Largest text document (JSON, TOML) read whole, bytes.
 pub const MAX_TEXT_FILE_BYTES: u64 = 64 << 20;
 /// Largest COCO instances or results file, bytes.
