@@ -1,4 +1,4 @@
-//! The layouts other than packed RGB8 (spec §5.1.6): RGBA8, BGRA8 and 4:2:0 YUV, read
+//! The layouts other than packed RGB8 (spec §5.1.7): RGBA8, BGRA8 and 4:2:0 YUV, read
 //! directly by the same resampling — no intermediate RGB image.
 //!
 //! Each of the four bilinear taps of an output pixel is read as an RGB value ([`Taps::rgb`]:
@@ -12,92 +12,24 @@
 
 use std::ops::Range;
 
-use ardet_core::{Pixels, Plane, YuvCoefficients};
-
 use super::plan::{Geometry, RowPlan, clamp_tap};
 use super::scalar::lerp2;
 use super::sink::RowSink;
-
-/// A source that yields the RGB value of any pixel inside it.
-pub(super) trait Taps {
-    /// The RGB value of pixel `(x, y)` (inside the validated image).
-    fn rgb(&self, x: usize, y: usize) -> [u8; 3];
-
-    /// The four taps `(x, y)`, `(x + dx, y)`, `(x, y + dy)`, `(x + dx, y + dy)`.
-    #[inline(always)]
-    fn quad(&self, x: usize, y: usize, dx: usize, dy: usize) -> [[u8; 3]; 4] {
-        [
-            self.rgb(x, y),
-            self.rgb(x + dx, y),
-            self.rgb(x, y + dy),
-            self.rgb(x + dx, y + dy),
-        ]
-    }
-}
-
-/// RGBA8 / BGRA8 (and any other interleaved layout).
-pub(super) struct PackedTaps<'a> {
-    pub(super) data: &'a [u8],
-    pub(super) stride: usize,
-    pub(super) bytes_per_pixel: usize,
-    pub(super) rgb: [usize; 3],
-}
-
-impl Taps for PackedTaps<'_> {
-    #[inline(always)]
-    fn rgb(&self, x: usize, y: usize) -> [u8; 3] {
-        let o = y * self.stride + x * self.bytes_per_pixel;
-        self.rgb.map(|c| self.data[o + c])
-    }
-}
-
-/// 4:2:0 YUV with any row and pixel strides.
-pub(super) struct YuvTaps<'a> {
-    pub(super) y: Plane<'a>,
-    pub(super) u: Plane<'a>,
-    pub(super) v: Plane<'a>,
-    pub(super) k: YuvCoefficients,
-}
-
-impl Taps for YuvTaps<'_> {
-    #[inline(always)]
-    fn rgb(&self, x: usize, y: usize) -> [u8; 3] {
-        self.k.to_rgb(
-            self.y.at(x, y),
-            self.u.at(x / 2, y / 2),
-            self.v.at(x / 2, y / 2),
-        )
-    }
-}
+use super::taps::{SourceTaps, Taps};
 
 impl Geometry<'_> {
     /// Columns `range` of a non-RGB8 source, taps clamped to the image (inside the fast span
     /// the clamp never changes a tap, so one loop serves the span and the border band).
-    pub(super) fn fill_taps<S: RowSink>(&self, plan: &RowPlan, range: Range<usize>, sink: &mut S) {
-        match self.pixels {
-            Pixels::Packed {
-                data,
-                stride,
-                bytes_per_pixel,
-                rgb,
-            } => {
-                let taps = PackedTaps {
-                    data,
-                    stride,
-                    bytes_per_pixel,
-                    rgb,
-                };
-                self.fill_with(&taps, plan, range, sink);
-            }
-            Pixels::Yuv420 { y, u, v, color } => {
-                let taps = YuvTaps {
-                    y,
-                    u,
-                    v,
-                    k: color.coefficients(),
-                };
-                self.fill_with(&taps, plan, range, sink);
-            }
+    pub(super) fn fill_taps<S: RowSink>(
+        &self,
+        taps: &SourceTaps<'_>,
+        plan: &RowPlan,
+        range: Range<usize>,
+        sink: &mut S,
+    ) {
+        match taps {
+            SourceTaps::Packed(t) => self.fill_with(t, plan, range, sink),
+            SourceTaps::Yuv(t) => self.fill_with(t, plan, range, sink),
         }
     }
 

@@ -57,6 +57,7 @@ mod formats;
 mod plan;
 mod scalar;
 mod sink;
+mod taps;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 

@@ -5,7 +5,7 @@
 
 use std::ops::Range;
 
-use ardet_core::{ImageView, PixelFormat, Pixels};
+use ardet_core::{ImageView, PixelFormat};
 use nalgebra::Affine2;
 
 use crate::error::OrientError;
@@ -13,6 +13,7 @@ use crate::tensor::PixelRect;
 use crate::upright::MAX_SIDE;
 
 use super::sink::RowSink;
+use super::taps::SourceTaps;
 
 /// Fractional bits of the source coordinates.
 pub(super) const FRAC_BITS: u32 = 32;
@@ -34,10 +35,8 @@ const MAX_STEP: f64 = (1u64 << 24) as f64;
 
 /// The source image and `src_from_dst` (continuous pixel coordinates), validated.
 pub(super) struct Geometry<'a> {
-    /// The source's planes; `data`/`stride` are the packed bytes when `rgb8` is true.
-    pub(super) pixels: Pixels<'a>,
-    /// Whether the source is packed RGB8 (the vector kernels' layout).
-    rgb8: bool,
+    /// Every layout but packed RGB8 (which the vector kernels read through `data`/`stride`).
+    taps: Option<SourceTaps<'a>>,
     pub(super) data: &'a [u8],
     pub(super) stride: usize,
     pub(super) width: i64,
@@ -156,8 +155,7 @@ impl<'a> Geometry<'a> {
             }
         }
         Ok(Geometry {
-            pixels: src.pixels(),
-            rgb8: src.format() == PixelFormat::Rgb8,
+            taps: (src.format() != PixelFormat::Rgb8).then(|| SourceTaps::of(src.pixels())),
             data: src.data(),
             stride: src.stride(),
             width: src.width() as i64,
@@ -186,12 +184,12 @@ impl<'a> Geometry<'a> {
                 continue;
             };
             sink.pad(0..plan.valid.start);
-            if self.rgb8 {
+            if let Some(taps) = &self.taps {
+                self.fill_taps(taps, &plan, plan.valid.clone(), &mut sink);
+            } else {
                 self.clamped(&plan, plan.valid.start..plan.safe.start, &mut sink);
                 self.fast(&plan, &mut sink);
                 self.clamped(&plan, plan.safe.end..plan.valid.end, &mut sink);
-            } else {
-                self.fill_taps(&plan, plan.valid.clone(), &mut sink);
             }
             sink.pad(plan.valid.end..out_width);
         }
