@@ -1,4 +1,4 @@
-//! Borrowed camera images in the layouts phones deliver (spec §5.1.6): packed RGB8, RGBA8 and
+//! Borrowed camera images in the layouts phones deliver (spec §5.1.7): packed RGB8, RGBA8 and
 //! BGRA8, and 4:2:0 YUV — NV12 (ARKit's `capturedImage`), NV21 (Android's camera default),
 //! I420, and the general `YUV_420_888` of ARCore's `Frame.acquireCameraImage` with explicit
 //! row and pixel strides for every plane.
