@@ -156,3 +156,68 @@ fn yuv_layouts_equal_their_conversion() {
         assert_equals_converted(&general, &format!("yuv_420_888 {w}x{h}"));
     }
 }
+
+/// The SSE2 YUV kernel equals the portable tap loop on every column of every row.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn yuv_sse2_kernel_equals_the_portable_loop() {
+    use super::plan::Geometry;
+    use super::sink::Rgb8;
+    use super::taps::SourceTaps;
+    use crate::PixelRect;
+    let (w, h) = (37u32, 23u32);
+    let (cw, ch) = (w.div_ceil(2) as usize, h.div_ceil(2) as usize);
+    let y = bytes(w as usize * h as usize, 8);
+    let uv = bytes(2 * cw * ch, 9);
+    for color in [YuvColor::BT601_VIDEO, YuvColor::BT709_FULL] {
+        let src = ImageView::nv12(&y, w as usize, &uv, 2 * cw, w, h, color).unwrap();
+        let SourceTaps::Yuv(taps) = SourceTaps::of(src.pixels()) else {
+            panic!("a YUV source");
+        };
+        for (angle, scale) in [(0.0f64, 1.0f64), (0.52, 0.7), (1.9, 1.6), (-0.8, 0.45)] {
+            let (s, c) = angle.sin_cos();
+            let a = Affine2::from_matrix_unchecked(nalgebra::Matrix3::new(
+                scale * c,
+                -scale * s,
+                20.0 - scale * (c * 18.5 - s * 11.5),
+                scale * s,
+                scale * c,
+                15.0 - scale * (s * 18.5 + c * 11.5),
+                0.0,
+                0.0,
+                1.0,
+            ));
+            let geometry = Geometry::new(&src, &a).unwrap();
+            let (ow, oh) = (40usize, 30usize);
+            for j in 0..oh {
+                let Some(plan) = geometry.plan_row(j, PixelRect::full(ow as u32, oh as u32)) else {
+                    continue;
+                };
+                let mut portable = vec![0u8; 3 * ow];
+                let mut sse2 = portable.clone();
+                geometry.fill_with(
+                    &taps,
+                    &plan,
+                    plan.valid.clone(),
+                    &mut Rgb8 {
+                        row: &mut portable,
+                        pad: [0; 3],
+                    },
+                );
+                // SAFETY: SSE2 is part of the x86_64 baseline.
+                unsafe {
+                    geometry.fill_yuv_sse2(
+                        &taps,
+                        &plan,
+                        plan.valid.clone(),
+                        &mut Rgb8 {
+                            row: &mut sse2,
+                            pad: [0; 3],
+                        },
+                    )
+                };
+                assert_eq!(portable, sse2, "row {j}, angle {angle}, scale {scale}");
+            }
+        }
+    }
+}

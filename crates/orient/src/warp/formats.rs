@@ -29,12 +29,16 @@ impl Geometry<'_> {
     ) {
         match taps {
             SourceTaps::Packed(t) => self.fill_with(t, plan, range, sink),
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: SSE2, the callee's only target feature, is part of the x86_64 baseline.
+            SourceTaps::Yuv(t) => unsafe { self.fill_yuv_sse2(t, plan, range, sink) },
+            #[cfg(not(target_arch = "x86_64"))]
             SourceTaps::Yuv(t) => self.fill_with(t, plan, range, sink),
         }
     }
 
     #[inline]
-    fn fill_with<T: Taps, S: RowSink>(
+    pub(super) fn fill_with<T: Taps, S: RowSink>(
         &self,
         taps: &T,
         plan: &RowPlan,

@@ -59,6 +59,8 @@ mod scalar;
 mod sink;
 mod taps;
 #[cfg(target_arch = "x86_64")]
+mod yuv_x86;
+#[cfg(target_arch = "x86_64")]
 mod x86;
 
 use std::fmt;

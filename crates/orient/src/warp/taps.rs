@@ -74,25 +74,39 @@ pub(super) struct YuvTaps<'a> {
     pub(super) y: Plane<'a>,
     pub(super) u: Plane<'a>,
     pub(super) v: Plane<'a>,
-    luma: [i32; 256],
+    pub(super) luma: [i32; 256],
     rv: [i32; 256],
     gu: [i32; 256],
     gv: [i32; 256],
     bu: [i32; 256],
+    /// The chroma terms as vectors for the SSE2 kernel: `u_terms[U] = (0, gu, bu, 0)`,
+    /// `v_terms[V] = (rv, gv, 0, 0)`.
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub(super) u_terms: [[i32; 4]; 256],
+    #[cfg_attr(not(target_arch = "x86_64"), allow(dead_code))]
+    pub(super) v_terms: [[i32; 4]; 256],
 }
 
 impl<'a> YuvTaps<'a> {
     pub(super) fn new(y: Plane<'a>, u: Plane<'a>, v: Plane<'a>, k: YuvCoefficients) -> Self {
         let table = |f: &dyn Fn(i32) -> i32| std::array::from_fn(|i| f(i as i32));
+        let (rv, gu, gv, bu): ([i32; 256], [i32; 256], [i32; 256], [i32; 256]) = (
+            table(&|v| k.cvr * (v - 128)),
+            table(&|u| k.cug * (u - 128)),
+            table(&|v| k.cvg * (v - 128)),
+            table(&|u| k.cub * (u - 128)),
+        );
         YuvTaps {
             y,
             u,
             v,
             luma: table(&|y| (y - k.y0).max(0) * k.cy + (1 << (ardet_core::YUV_SHIFT - 1))),
-            rv: table(&|v| k.cvr * (v - 128)),
-            gu: table(&|u| k.cug * (u - 128)),
-            gv: table(&|v| k.cvg * (v - 128)),
-            bu: table(&|u| k.cub * (u - 128)),
+            rv,
+            gu,
+            gv,
+            bu,
+            u_terms: std::array::from_fn(|i| [0, gu[i], bu[i], 0]),
+            v_terms: std::array::from_fn(|i| [rv[i], gv[i], 0, 0]),
         }
     }
 
