@@ -221,3 +221,69 @@ fn yuv_sse2_kernel_equals_the_portable_loop() {
         }
     }
 }
+
+/// The SSE2 kernel of 4-byte packed pixels equals the portable tap loop, RGBA and BGRA, on
+/// every column of every row (including the image's last column and row).
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn packed4_sse2_kernel_equals_the_portable_loop() {
+    use super::plan::Geometry;
+    use super::sink::Rgb8;
+    use super::taps::SourceTaps;
+    use crate::PixelRect;
+    let (w, h) = (29u32, 19u32);
+    let data = bytes(4 * (w * h) as usize, 10);
+    for view in [
+        ImageView::rgba8(&data, w, h, 4 * w as usize).unwrap(),
+        ImageView::bgra8(&data, w, h, 4 * w as usize).unwrap(),
+    ] {
+        let SourceTaps::Packed(taps) = SourceTaps::of(view.pixels()) else {
+            panic!("a packed source");
+        };
+        for (angle, scale) in [(0.0f64, 1.0f64), (0.52, 0.7), (1.9, 1.6), (-0.8, 0.45)] {
+            let (s, c) = angle.sin_cos();
+            let a = Affine2::from_matrix_unchecked(nalgebra::Matrix3::new(
+                scale * c,
+                -scale * s,
+                20.0 - scale * (c * 14.5 - s * 9.5),
+                scale * s,
+                scale * c,
+                15.0 - scale * (s * 14.5 + c * 9.5),
+                0.0,
+                0.0,
+                1.0,
+            ));
+            let geometry = Geometry::new(&view, &a).unwrap();
+            let (ow, oh) = (40usize, 30usize);
+            for j in 0..oh {
+                let Some(plan) = geometry.plan_row(j, PixelRect::full(ow as u32, oh as u32)) else {
+                    continue;
+                };
+                let mut portable = vec![0u8; 3 * ow];
+                let mut sse2 = portable.clone();
+                geometry.fill_with(
+                    &taps,
+                    &plan,
+                    plan.valid.clone(),
+                    &mut Rgb8 {
+                        row: &mut portable,
+                        pad: [0; 3],
+                    },
+                );
+                // SAFETY: SSE2 is part of the x86_64 baseline.
+                unsafe {
+                    geometry.fill_packed4_sse2(
+                        &taps,
+                        &plan,
+                        plan.valid.clone(),
+                        &mut Rgb8 {
+                            row: &mut sse2,
+                            pad: [0; 3],
+                        },
+                    )
+                };
+                assert_eq!(portable, sse2, "{:?} row {j}, angle {angle}", view.format());
+            }
+        }
+    }
+}

@@ -28,6 +28,13 @@ impl Geometry<'_> {
         sink: &mut S,
     ) {
         match taps {
+            #[cfg(target_arch = "x86_64")]
+            SourceTaps::Packed(t)
+                if t.bytes_per_pixel == 4 && (t.rgb == [0, 1, 2] || t.rgb == [2, 1, 0]) =>
+            {
+                // SAFETY: SSE2 is part of the x86_64 baseline.
+                unsafe { self.fill_packed4_sse2(t, plan, range, sink) }
+            }
             SourceTaps::Packed(t) => self.fill_with(t, plan, range, sink),
             #[cfg(target_arch = "x86_64")]
             // SAFETY: SSE2, the callee's only target feature, is part of the x86_64 baseline.

@@ -38,6 +38,14 @@
 //! portable kernel bit for bit, into every sink, including the columns at the end of the
 //! image.
 //!
+//! # Other layouts
+//! RGBA8, BGRA8 and 4:2:0 YUV (NV12, NV21, I420, `YUV_420_888`) are read tap by tap: each of
+//! the four taps of an output pixel as an RGB value (YUV converted with the chroma of its 2x2
+//! block), interpolated with the same weights and rounding, so the result equals the RGB8 warp
+//! of the converted frame bit for bit. On `x86_64`, SSE2 kernels do one pixel at a time with
+//! the channels side by side (`formats_x86`); measured in `benches/bench_formats.rs` (see
+//! `scripts/compare-yuv-opencv` for the comparison with OpenCV).
+//!
 //! `unsafe` is confined to this inner loop: calling the `#[target_feature]` kernels (SSE2 is
 //! always present; SSSE3 only after detection), the kernels' unchecked 8-byte loads (one
 //! range check per group of four columns, `o + stride + 11 ≤ data.len()` for each column's
@@ -52,14 +60,16 @@
 
 // One job per file: `plan` splits each output row into pad, border band and fast span
 // (the fixed-point and interval maths); `scalar` is the portable kernel; `x86` the SSE2 and
-// SSSE3 kernels; `sink` where a row's values go (RGB8, NCHW or NHWC `f32`).
+// SSSE3 kernels; `sink` where a row's values go (RGB8, NCHW or NHWC `f32`); `taps` the
+// sources of the other layouts (RGBA, BGRA, YUV: spec §5.1.7), `formats` their portable loop
+// and `formats_x86` their SSE2 kernels.
 mod formats;
+#[cfg(target_arch = "x86_64")]
+mod formats_x86;
 mod plan;
 mod scalar;
 mod sink;
 mod taps;
-#[cfg(target_arch = "x86_64")]
-mod yuv_x86;
 #[cfg(target_arch = "x86_64")]
 mod x86;
 
