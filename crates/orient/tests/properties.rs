@@ -354,3 +354,45 @@ proptest! {
         }
     }
 }
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 256, ..ProptestConfig::default() })]
+
+    /// Any planes, strides and sizes: `ImageView::yuv_420_888` either refuses them with an
+    /// error naming a plane, or the view's warp runs (no panic, no out-of-bounds read) and
+    /// agrees with its own per-pixel conversion at the identity.
+    #[test]
+    fn arbitrary_yuv_planes_are_refused_or_warped(
+        w in 1u32..40,
+        h in 1u32..30,
+        lens in proptest::array::uniform3(0usize..4000),
+        rows in proptest::array::uniform3(0usize..160),
+        pixels in proptest::array::uniform3(0usize..4),
+        angle in -3.2f64..3.2,
+        scale in 0.1f64..3.0,
+    ) {
+        use ardet_core::{Plane, YuvColor};
+        let bufs: Vec<Vec<u8>> =
+            lens.iter().map(|&n| (0..n).map(|i| (i * 37 % 251) as u8).collect()).collect();
+        let plane = |i: usize| Plane::new(&bufs[i], rows[i], pixels[i]);
+        match ImageView::yuv_420_888(plane(0), plane(1), plane(2), w, h, YuvColor::BT709_VIDEO) {
+            Err(e) => prop_assert!(e.to_string().contains("image plane"), "{}", e),
+            Ok(view) => {
+                let (s, c) = angle.sin_cos();
+                let a = nalgebra::Affine2::from_matrix_unchecked(nalgebra::Matrix3::new(
+                    scale * c, -scale * s, 11.0, scale * s, scale * c, 8.0, 0.0, 0.0, 1.0,
+                ));
+                let mut out = vec![0u8; 3 * 23 * 17];
+                prop_assert!(Warper::new().warp_into_rgb8(&view, &a, 23, 17, [0; 3], &mut out).is_ok());
+                let mut same = vec![0u8; (3 * w * h) as usize];
+                Warper::new()
+                    .warp_into_rgb8(&view, &nalgebra::Affine2::identity(), w, h, [0; 3], &mut same)
+                    .unwrap();
+                for (i, px) in same.chunks(3).enumerate() {
+                    let (x, y) = (i as u32 % w, i as u32 / w);
+                    prop_assert_eq!(px, &view.rgb_at(x, y)[..]);
+                }
+            }
+        }
+    }
+}
