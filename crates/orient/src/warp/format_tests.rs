@@ -157,14 +157,54 @@ fn yuv_layouts_equal_their_conversion() {
     }
 }
 
+/// Runs `row(geometry, plan, portable, vector)` on every row of a 40x30 output of `src` under
+/// four maps (rotations and scales about the centre) and asserts the two RGB8 rows equal:
+/// `row` fills `portable` with the portable tap loop and `vector` with a vector kernel.
+#[cfg(target_arch = "x86_64")]
+fn assert_kernel_equals_portable(
+    src: &ImageView<'_>,
+    row: impl Fn(&super::plan::Geometry<'_>, &super::plan::RowPlan, &mut [u8], &mut [u8]),
+) {
+    use super::plan::Geometry;
+    use crate::PixelRect;
+    let (cx, cy) = (src.width() as f64 / 2.0, src.height() as f64 / 2.0);
+    let (ow, oh) = (40usize, 30usize);
+    for (angle, scale) in [(0.0f64, 1.0f64), (0.52, 0.7), (1.9, 1.6), (-0.8, 0.45)] {
+        let (s, c) = angle.sin_cos();
+        let a = Affine2::from_matrix_unchecked(nalgebra::Matrix3::new(
+            scale * c,
+            -scale * s,
+            20.0 - scale * (c * cx - s * cy),
+            scale * s,
+            scale * c,
+            15.0 - scale * (s * cx + c * cy),
+            0.0,
+            0.0,
+            1.0,
+        ));
+        let geometry = Geometry::new(src, &a).unwrap();
+        for j in 0..oh {
+            let Some(plan) = geometry.plan_row(j, PixelRect::full(ow as u32, oh as u32)) else {
+                continue;
+            };
+            let (mut portable, mut vector) = (vec![0u8; 3 * ow], vec![0u8; 3 * ow]);
+            row(&geometry, &plan, &mut portable, &mut vector);
+            assert_eq!(
+                portable,
+                vector,
+                "{:?} row {j}, angle {angle}",
+                src.format()
+            );
+        }
+    }
+}
+
 /// The SSE2 YUV kernel equals the portable tap loop on every column of every row.
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn yuv_sse2_kernel_equals_the_portable_loop() {
-    use super::plan::Geometry;
     use super::sink::Rgb8;
     use super::taps::SourceTaps;
-    use crate::PixelRect;
     let (w, h) = (37u32, 23u32);
     let (cw, ch) = (w.div_ceil(2) as usize, h.div_ceil(2) as usize);
     let y = bytes(w as usize * h as usize, 8);
@@ -174,51 +214,13 @@ fn yuv_sse2_kernel_equals_the_portable_loop() {
         let SourceTaps::Yuv(taps) = SourceTaps::of(src.pixels()) else {
             panic!("a YUV source");
         };
-        for (angle, scale) in [(0.0f64, 1.0f64), (0.52, 0.7), (1.9, 1.6), (-0.8, 0.45)] {
-            let (s, c) = angle.sin_cos();
-            let a = Affine2::from_matrix_unchecked(nalgebra::Matrix3::new(
-                scale * c,
-                -scale * s,
-                20.0 - scale * (c * 18.5 - s * 11.5),
-                scale * s,
-                scale * c,
-                15.0 - scale * (s * 18.5 + c * 11.5),
-                0.0,
-                0.0,
-                1.0,
-            ));
-            let geometry = Geometry::new(&src, &a).unwrap();
-            let (ow, oh) = (40usize, 30usize);
-            for j in 0..oh {
-                let Some(plan) = geometry.plan_row(j, PixelRect::full(ow as u32, oh as u32)) else {
-                    continue;
-                };
-                let mut portable = vec![0u8; 3 * ow];
-                let mut sse2 = portable.clone();
-                geometry.fill_with(
-                    &taps,
-                    &plan,
-                    plan.valid.clone(),
-                    &mut Rgb8 {
-                        row: &mut portable,
-                        pad: [0; 3],
-                    },
-                );
-                // SAFETY: SSE2 is part of the x86_64 baseline.
-                unsafe {
-                    geometry.fill_yuv_sse2(
-                        &taps,
-                        &plan,
-                        plan.valid.clone(),
-                        &mut Rgb8 {
-                            row: &mut sse2,
-                            pad: [0; 3],
-                        },
-                    )
-                };
-                assert_eq!(portable, sse2, "row {j}, angle {angle}, scale {scale}");
-            }
-        }
+        assert_kernel_equals_portable(&src, |geometry, plan, portable, vector| {
+            let valid = plan.valid.clone();
+            let sink = |row| Rgb8 { row, pad: [0; 3] };
+            geometry.fill_with(&taps, plan, valid.clone(), &mut sink(portable));
+            // SAFETY: SSE2 is part of the x86_64 baseline.
+            unsafe { geometry.fill_yuv_sse2(&taps, plan, valid, &mut sink(vector)) };
+        });
     }
 }
 
@@ -227,63 +229,23 @@ fn yuv_sse2_kernel_equals_the_portable_loop() {
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn packed4_sse2_kernel_equals_the_portable_loop() {
-    use super::plan::Geometry;
     use super::sink::Rgb8;
     use super::taps::SourceTaps;
-    use crate::PixelRect;
     let (w, h) = (29u32, 19u32);
     let data = bytes(4 * (w * h) as usize, 10);
-    for view in [
+    for src in [
         ImageView::rgba8(&data, w, h, 4 * w as usize).unwrap(),
         ImageView::bgra8(&data, w, h, 4 * w as usize).unwrap(),
     ] {
-        let SourceTaps::Packed(taps) = SourceTaps::of(view.pixels()) else {
+        let SourceTaps::Packed(taps) = SourceTaps::of(src.pixels()) else {
             panic!("a packed source");
         };
-        for (angle, scale) in [(0.0f64, 1.0f64), (0.52, 0.7), (1.9, 1.6), (-0.8, 0.45)] {
-            let (s, c) = angle.sin_cos();
-            let a = Affine2::from_matrix_unchecked(nalgebra::Matrix3::new(
-                scale * c,
-                -scale * s,
-                20.0 - scale * (c * 14.5 - s * 9.5),
-                scale * s,
-                scale * c,
-                15.0 - scale * (s * 14.5 + c * 9.5),
-                0.0,
-                0.0,
-                1.0,
-            ));
-            let geometry = Geometry::new(&view, &a).unwrap();
-            let (ow, oh) = (40usize, 30usize);
-            for j in 0..oh {
-                let Some(plan) = geometry.plan_row(j, PixelRect::full(ow as u32, oh as u32)) else {
-                    continue;
-                };
-                let mut portable = vec![0u8; 3 * ow];
-                let mut sse2 = portable.clone();
-                geometry.fill_with(
-                    &taps,
-                    &plan,
-                    plan.valid.clone(),
-                    &mut Rgb8 {
-                        row: &mut portable,
-                        pad: [0; 3],
-                    },
-                );
-                // SAFETY: SSE2 is part of the x86_64 baseline.
-                unsafe {
-                    geometry.fill_packed4_sse2(
-                        &taps,
-                        &plan,
-                        plan.valid.clone(),
-                        &mut Rgb8 {
-                            row: &mut sse2,
-                            pad: [0; 3],
-                        },
-                    )
-                };
-                assert_eq!(portable, sse2, "{:?} row {j}, angle {angle}", view.format());
-            }
-        }
+        assert_kernel_equals_portable(&src, |geometry, plan, portable, vector| {
+            let valid = plan.valid.clone();
+            let sink = |row| Rgb8 { row, pad: [0; 3] };
+            geometry.fill_with(&taps, plan, valid.clone(), &mut sink(portable));
+            // SAFETY: SSE2 is part of the x86_64 baseline.
+            unsafe { geometry.fill_packed4_sse2(&taps, plan, valid, &mut sink(vector)) };
+        });
     }
 }
