@@ -83,7 +83,19 @@ enum FfiDetector {
     Onnx(Box<ardet_detect::OnnxDetector>),
 }
 
+impl FfiDetector {
+    /// The buffer of the app's detections, when the app supplies them.
+    fn supplied_mut(&mut self) -> Option<&mut Vec<Detection>> {
+        match self {
+            FfiDetector::Supplied(dets) => Some(dets),
+            #[cfg(feature = "onnx")]
+            FfiDetector::Onnx(_) => None,
+        }
+    }
+}
+
 impl Detector for FfiDetector {
+    #[cfg_attr(not(feature = "onnx"), allow(unused_variables))]
     fn detect(
         &mut self,
         ctx: &DetectContext<'_, '_>,
@@ -114,8 +126,12 @@ pub struct ArdetPipeline {
 
 impl std::fmt::Debug for ArdetPipeline {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let p = &self.pipeline;
         f.debug_struct("ArdetPipeline")
-            .field("modules", &self.pipeline.map.is_some())
+            .field("orientation", &p.orientation.is_some())
+            .field("scale_filter", &p.scale_filter.is_some())
+            .field("semantic_map", &p.map.is_some())
+            .field("onnx", &self.pipeline_has_onnx())
             .field("poisoned", &self.poisoned)
             .finish_non_exhaustive()
     }
@@ -319,6 +335,13 @@ fn with_pipeline(
 }
 
 impl ArdetPipeline {
+    fn pipeline_has_onnx(&self) -> bool {
+        #[cfg(feature = "onnx")]
+        return matches!(self.pipeline.detector, FfiDetector::Onnx(_));
+        #[cfg(not(feature = "onnx"))]
+        false
+    }
+
     /// The upright view the next `run` of `frame` will use, without changing any state.
     ///
     /// # Safety
@@ -495,7 +518,7 @@ pub unsafe extern "C" fn ardet_pipeline_run(
         unsafe { types::points(frame, &mut p.points)? };
         let ar = unsafe { types::ar_frame(frame, &p.points)? };
         let run = p.pipeline.run_into(&ar, &mut p.output);
-        if let FfiDetector::Supplied(buffer) = &mut p.pipeline.detector {
+        if let Some(buffer) = p.pipeline.detector.supplied_mut() {
             buffer.clear();
         }
         run.map_err(|e| FfiError::new(ArdetStatus::Pipeline, format!("pipeline: {e}")))?;
