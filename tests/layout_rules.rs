@@ -5,6 +5,7 @@
 //!   tests`) are not part of the library's module graph;
 //! - the crate dependency rules: the session format depends on no generator, harness or CLI;
 //!   the generator on no harness or CLI; nothing but the CLI crate depends on the CLI crate;
+//!   the C ABI on the pipeline only (no harness, generator, session format or CLI);
 //! - the CLI is thin: `crates/cli` holds at most 1,200 lines of Rust.
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -207,7 +208,7 @@ fn dependencies(krate: &str) -> BTreeSet<String> {
 
 #[test]
 fn crate_dependencies_point_one_way() {
-    let forbidden: [(&str, &[&str]); 6] = [
+    let forbidden: [(&str, &[&str]); 7] = [
         ("crates/core", &["ardet-"]),
         (
             "crates/session",
@@ -229,6 +230,19 @@ fn crate_dependencies_point_one_way() {
         ),
         ("crates/experiment", &["ardet-cli"]),
         ("crates/fuzz-targets", &["ardet-cli"]),
+        // The C ABI wraps the pipeline only: no harness, generator, session format or CLI in
+        // an app's library.
+        (
+            "crates/ffi",
+            &[
+                "ardet-experiment",
+                "ardet-cli",
+                "ardet-synth",
+                "ardet-session",
+                "ardet-realdata",
+                "ardet-eval",
+            ],
+        ),
     ];
     let mut broken = Vec::new();
     for (krate, banned) in forbidden {
