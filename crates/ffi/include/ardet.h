@@ -150,6 +150,25 @@ typedef uint32_t ArdetYuvColor;
 #endif // __STDC_VERSION__ >= 202311L
 #endif // __cplusplus
 
+// Where the scale filter measures a detection's geometry (spec §5.2.1, §5.2.4).
+enum ArdetGeometrySource
+#if defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+  : uint32_t
+#endif // defined(__cplusplus) || __STDC_VERSION__ >= 202311L
+ {
+  // The frame's sparse points (the paper's rule).
+  ARDET_GEOMETRY_SOURCE_POINTS = 0,
+  // The frame's depth image (`ArdetFrame::depth`); a frame without one measures nothing.
+  ARDET_GEOMETRY_SOURCE_DEPTH = 1,
+};
+#ifndef __cplusplus
+#if __STDC_VERSION__ >= 202311L
+typedef enum ArdetGeometrySource ArdetGeometrySource;
+#else
+typedef uint32_t ArdetGeometrySource;
+#endif // __STDC_VERSION__ >= 202311L
+#endif // __cplusplus
+
 // An opaque pipeline: the paper's stages, the map and reused buffers. Made by
 // `ardet_pipeline_new`, freed by `ardet_pipeline_free`.
 typedef struct ArdetPipeline ArdetPipeline;
@@ -173,6 +192,8 @@ typedef struct ArdetConfig {
   float onnx_score_threshold;
   // Results with `p` below this are not written (0 writes all).
   double min_p;
+  // An `ArdetGeometrySource`: the sparse points (default) or the depth image.
+  uint32_t geometry_source;
 } ArdetConfig;
 
 // One plane of an image: `len` bytes from `data`, `row_stride` bytes per row,

@@ -38,8 +38,8 @@ use ardet_core::{
 pub use error::{ArdetStatus, ardet_last_error};
 use error::{FfiError, guard};
 pub use types::{
-    ArdetDepth, ArdetDetection, ArdetFrame, ArdetGravityFrame, ArdetImage, ArdetPixelFormat,
-    ArdetPlane, ArdetPoseKind, ArdetResult, ArdetUpright, ArdetYuvColor,
+    ArdetDepth, ArdetDetection, ArdetFrame, ArdetGeometrySource, ArdetGravityFrame, ArdetImage,
+    ArdetPixelFormat, ArdetPlane, ArdetPoseKind, ArdetResult, ArdetUpright, ArdetYuvColor,
 };
 
 /// The version of this ABI; `ArdetConfig::abi_version` must equal it.
@@ -74,6 +74,8 @@ pub struct ArdetConfig {
     pub onnx_score_threshold: f32,
     /// Results with `p` below this are not written (0 writes all).
     pub min_p: f64,
+    /// An `ArdetGeometrySource`: the sparse points (default) or the depth image.
+    pub geometry_source: u32,
 }
 
 /// The detector stage of a handle: the app's detections of this frame, or an ONNX model.
@@ -164,6 +166,7 @@ pub unsafe extern "C" fn ardet_config_default(out: *mut ArdetConfig) -> ArdetSta
             onnx_model_path: std::ptr::null(),
             onnx_score_threshold: 0.0,
             min_p: 0.0,
+            geometry_source: ArdetGeometrySource::Points as u32,
         };
         Ok(())
     })
@@ -213,6 +216,15 @@ fn build(config: &ArdetConfig) -> Result<ArdetPipeline, FfiError> {
         None => FfiDetector::Supplied(Vec::new()),
         Some(path) => onnx_detector(path, config.onnx_score_threshold)?,
     };
+    let geometry = match config.geometry_source {
+        0 => ardet::scale::GeometrySource::Points,
+        1 => ardet::scale::GeometrySource::Depth,
+        other => {
+            return Err(FfiError::invalid(format!(
+                "config.geometry_source {other} is not an ArdetGeometrySource (0-1)"
+            )));
+        }
+    };
     let modules = Modules {
         orientation: config.modules & ARDET_MODULE_ORIENTATION != 0,
         scale_filter: config.modules & ARDET_MODULE_SCALE_FILTER != 0,
@@ -223,6 +235,10 @@ fn build(config: &ArdetConfig) -> Result<ArdetPipeline, FfiError> {
         PaperConfig {
             modules,
             scale_db,
+            scale_filter: ardet::scale::ScaleFilterConfig {
+                geometry,
+                ..ardet::scale::ScaleFilterConfig::default()
+            },
             ..PaperConfig::default()
         },
     )

@@ -77,6 +77,16 @@ pub enum ArdetYuvColor {
     Bt709Full = 3,
 }
 
+/// Where the scale filter measures a detection's geometry (spec §5.2.1, §5.2.4).
+#[repr(u32)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ArdetGeometrySource {
+    /// The frame's sparse points (the paper's rule).
+    Points = 0,
+    /// The frame's depth image (`ArdetFrame::depth`); a frame without one measures nothing.
+    Depth = 1,
+}
+
 /// One plane of an image: `len` bytes from `data`, `row_stride` bytes per row,
 /// `pixel_stride` bytes between samples of a row (YUV planes only; 1 planar, 2 interleaved).
 #[repr(C)]

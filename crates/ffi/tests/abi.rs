@@ -178,3 +178,129 @@ fn last_error() -> String {
         .to_string_lossy()
         .into_owned()
 }
+
+/// Always the same detection (the app's detector of the depth test).
+struct Fixed(ardet_core::Detection);
+
+impl ardet_core::Detector for Fixed {
+    fn detect(
+        &mut self,
+        _: &ardet_core::DetectContext<'_, '_>,
+        out: &mut Vec<ardet_core::Detection>,
+    ) -> ardet_core::Result<()> {
+        out.push(self.0);
+        Ok(())
+    }
+}
+
+#[test]
+fn depth_geometry_through_the_abi_equals_the_rust_pipeline() {
+    // A 640x480 camera looking at a wall 2 m away; a 160x120 depth image registered to it.
+    let (w, h, dw, dh) = (640u32, 480u32, 160u32, 120u32);
+    let depth: Vec<f32> = (0..dw * dh).map(|i| 2.0 + 0.001 * (i % 7) as f32).collect();
+    let chair = ardet_core::Detection {
+        bbox: ardet_core::BBox::new(200.0, 100.0, 440.0, 380.0).expect("box"),
+        label: ardet_core::Category::from_name("chair").expect("COCO"),
+        p_l: 0.75,
+    };
+    let k = Intrinsics::new(500.0, 500.0, 320.0, 240.0, w, h).expect("k");
+    let kd = Intrinsics::new(125.0, 125.0, 80.0, 60.0, dw, dh).expect("k_d");
+    let frame = ArFrame::new(k, Isometry3::identity(), Gravity::InCamera(Vector3::y()))
+        .with_depth(ardet_core::DepthView::new(&depth, kd).expect("depth"));
+    let mut config = PaperConfig::default();
+    config.scale_filter.geometry = ardet::scale::GeometrySource::Depth;
+    let mut rust = paper_pipeline(Fixed(chair), config).expect("pipeline");
+    let want = rust.run(&frame).expect("rust run");
+    let want = want.detections[0];
+    assert!(
+        want.geometry.is_some(),
+        "the depth image gives the chair a geometry"
+    );
+
+    let mut c = std::mem::MaybeUninit::<ArdetConfig>::uninit();
+    // SAFETY: writable config.
+    assert_eq!(
+        unsafe { ardet_config_default(c.as_mut_ptr()) },
+        ArdetStatus::Ok
+    );
+    let mut c = unsafe { c.assume_init() };
+    c.geometry_source = 7;
+    let mut p = std::ptr::null_mut();
+    assert_eq!(
+        unsafe { ardet_pipeline_new(&c, &mut p) },
+        ArdetStatus::InvalidArgument
+    );
+    assert!(last_error().contains("geometry_source"), "{}", last_error());
+    c.geometry_source = ArdetGeometrySource::Depth as u32;
+    assert_eq!(unsafe { ardet_pipeline_new(&c, &mut p) }, ArdetStatus::Ok);
+    let d = ArdetDepth {
+        data: depth.as_ptr(),
+        len: depth.len(),
+        width: dw,
+        height: dh,
+        fx: 125.0,
+        fy: 125.0,
+        cx: 80.0,
+        cy: 60.0,
+    };
+    let frame = ArdetFrame {
+        index: 0,
+        timestamp_s: 0.0,
+        pose: [
+            1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.,
+        ],
+        pose_kind: ArdetPoseKind::OpencvWorldFromCamera as u32,
+        fx: 500.0,
+        fy: 500.0,
+        cx: 320.0,
+        cy: 240.0,
+        width: w,
+        height: h,
+        gravity: [0.0, 1.0, 0.0],
+        gravity_frame: ArdetGravityFrame::Camera as u32,
+        points: std::ptr::null(),
+        n_points: 0,
+        point_stride: 3,
+        image: std::ptr::null(),
+        depth: &d,
+    };
+    let det = ArdetDetection {
+        x0: 200.0,
+        y0: 100.0,
+        x1: 440.0,
+        y1: 380.0,
+        label: chair.label.coco_id(),
+        score: 0.75,
+    };
+    let mut results = [ArdetResult::default(); 4];
+    let mut n = 0;
+    // SAFETY: live handle, valid frame, detections and buffers.
+    let status = unsafe { ardet_pipeline_run(p, &frame, &det, 1, results.as_mut_ptr(), 4, &mut n) };
+    assert_eq!(status, ArdetStatus::Ok, "{}", last_error());
+    assert_eq!(n, 1);
+    let (r, g) = (results[0], want.geometry.expect("geometry"));
+    assert_eq!(r.has_geometry, 1);
+    assert_eq!(
+        (r.p, r.p_scale, r.p_map),
+        (want.p, want.p_scale, want.p_map)
+    );
+    assert_eq!(r.loc, [g.loc.x, g.loc.y, g.loc.z]);
+    assert_eq!(
+        (r.distance_m, r.size_m, r.n_points),
+        (g.distance_m, g.size_m, g.n_points as u64)
+    );
+    // A depth buffer shorter than its declared size is refused, naming the field.
+    let short = ArdetDepth {
+        len: depth.len() - 1,
+        ..d
+    };
+    let frame = ArdetFrame {
+        depth: &short,
+        ..frame
+    };
+    let status = unsafe { ardet_pipeline_run(p, &frame, &det, 1, results.as_mut_ptr(), 4, &mut n) };
+    assert_eq!(status, ArdetStatus::InvalidArgument);
+    assert!(last_error().contains("frame.depth"), "{}", last_error());
+    // SAFETY: the handle is live and used by nobody else.
+    unsafe { ardet_pipeline_free(p) };
+}
