@@ -394,16 +394,8 @@ impl<'a> ImageView<'a> {
         height: u32,
         color: YuvColor,
     ) -> Result<Self> {
-        let (u, v) = Self::interleaved_chroma(uv, uv_stride, width, height)?;
-        Self::yuv(
-            PixelFormat::Nv12,
-            Plane::new(y, y_stride, 1),
-            u,
-            v,
-            width,
-            height,
-            color,
-        )
+        let (y, (u, v)) = Self::semi_planar(y, y_stride, uv, uv_stride, width, height)?;
+        Self::yuv(PixelFormat::Nv12, y, u, v, width, height, color)
     }
 
     /// NV21: as [`ImageView::nv12`] with the chroma pairs in `V U` order.
@@ -417,16 +409,8 @@ impl<'a> ImageView<'a> {
         height: u32,
         color: YuvColor,
     ) -> Result<Self> {
-        let (v, u) = Self::interleaved_chroma(vu, vu_stride, width, height)?;
-        Self::yuv(
-            PixelFormat::Nv21,
-            Plane::new(y, y_stride, 1),
-            u,
-            v,
-            width,
-            height,
-            color,
-        )
+        let (y, (v, u)) = Self::semi_planar(y, y_stride, vu, vu_stride, width, height)?;
+        Self::yuv(PixelFormat::Nv21, y, u, v, width, height, color)
     }
 
     /// I420: three planes Y, U, V, each with its own row stride (chroma planes
@@ -466,6 +450,20 @@ impl<'a> ImageView<'a> {
         color: YuvColor,
     ) -> Result<Self> {
         Self::yuv(PixelFormat::Yuv420, y, u, v, width, height, color)
+    }
+
+    /// The Y plane and the two chroma planes (first and second byte of each pair) of NV12 /
+    /// NV21.
+    fn semi_planar(
+        y: &'a [u8],
+        y_stride: usize,
+        chroma: &'a [u8],
+        chroma_stride: usize,
+        width: u32,
+        height: u32,
+    ) -> Result<(Plane<'a>, (Plane<'a>, Plane<'a>))> {
+        let pairs = Self::interleaved_chroma(chroma, chroma_stride, width, height)?;
+        Ok((Plane::new(y, y_stride, 1), pairs))
     }
 
     /// The two chroma planes of an interleaved chroma buffer (validated as one plane of
