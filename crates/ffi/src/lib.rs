@@ -668,11 +668,9 @@ pub unsafe extern "C" fn ardet_pipeline_save_map(
 ) -> ArdetStatus {
     with_pipeline(pipeline, |p| {
         // SAFETY: the caller's contract.
-        let path =
-            unsafe { types::optional_str(path, "path")? }.ok_or_else(|| FfiError::null("path"))?;
+        let path = unsafe { map_path(path)? };
         let map = p.pipeline.map.as_ref().ok_or_else(no_map)?;
-        map.save_to_path(path)
-            .map_err(|e| FfiError::new(ArdetStatus::Io, format!("path: {e}")))
+        map.save_to_path(path).map_err(map_io)
     })
 }
 
@@ -688,13 +686,24 @@ pub unsafe extern "C" fn ardet_pipeline_load_map(
 ) -> ArdetStatus {
     with_pipeline(pipeline, |p| {
         // SAFETY: the caller's contract.
-        let path =
-            unsafe { types::optional_str(path, "path")? }.ok_or_else(|| FfiError::null("path"))?;
+        let path = unsafe { map_path(path)? };
         let slot = p.pipeline.map.as_mut().ok_or_else(no_map)?;
-        *slot = OnlineSemanticMap::load_from_path(path)
-            .map_err(|e| FfiError::new(ArdetStatus::Io, format!("path: {e}")))?;
+        *slot = OnlineSemanticMap::load_from_path(path).map_err(map_io)?;
         Ok(())
     })
+}
+
+/// The map file argument of save and load.
+///
+/// # Safety
+/// `path` is null (an error) or a NUL-terminated string.
+unsafe fn map_path<'a>(path: *const c_char) -> Result<&'a str, FfiError> {
+    // SAFETY: forwarded.
+    unsafe { types::optional_str(path, "path")? }.ok_or_else(|| FfiError::null("path"))
+}
+
+fn map_io(e: ardet::map::MapError) -> FfiError {
+    FfiError::new(ArdetStatus::Io, format!("path: {e}"))
 }
 
 fn no_map() -> FfiError {

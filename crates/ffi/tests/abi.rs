@@ -12,6 +12,37 @@ use ardet_ffi::*;
 
 const SHARED: &str = concat!(env!("CARGO_MANIFEST_DIR"), "/../../../shared");
 
+/// A frame at the identity pose (OpenCV convention), gravity in the camera frame, no points,
+/// image or depth.
+fn camera_frame(
+    [fx, fy, cx, cy]: [f32; 4],
+    width: u32,
+    height: u32,
+    gravity: [f32; 3],
+) -> ArdetFrame {
+    ArdetFrame {
+        index: 0,
+        timestamp_s: 0.0,
+        pose: [
+            1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.,
+        ],
+        pose_kind: ArdetPoseKind::OpencvWorldFromCamera as u32,
+        fx,
+        fy,
+        cx,
+        cy,
+        width,
+        height,
+        gravity,
+        gravity_frame: ArdetGravityFrame::Camera as u32,
+        points: std::ptr::null(),
+        n_points: 0,
+        point_stride: 3,
+        image: std::ptr::null(),
+        depth: std::ptr::null(),
+    }
+}
+
 fn plane(data: &[u8], row_stride: usize) -> ArdetPlane {
     ArdetPlane {
         data: data.as_ptr(),
@@ -80,25 +111,8 @@ fn onnx_pipeline_through_the_abi_equals_the_rust_pipeline_in_every_layout() {
         };
         image.planes[0] = plane(data, bpp * w as usize);
         let frame = ArdetFrame {
-            index: 0,
-            timestamp_s: 0.0,
-            pose: [
-                1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.,
-            ],
-            pose_kind: ArdetPoseKind::OpencvWorldFromCamera as u32,
-            fx,
-            fy: fx,
-            cx,
-            cy,
-            width: w,
-            height: h,
-            gravity: [1.0, 0.0, 0.0],
-            gravity_frame: ArdetGravityFrame::Camera as u32,
-            points: std::ptr::null(),
-            n_points: 0,
-            point_stride: 3,
             image: &image,
-            depth: std::ptr::null(),
+            ..camera_frame([fx, fx, cx, cy], w, h, [1.0, 0.0, 0.0])
         };
         let mut results = vec![ArdetResult::default(); 64];
         let mut n = 0usize;
@@ -244,25 +258,8 @@ fn depth_geometry_through_the_abi_equals_the_rust_pipeline() {
         cy: 60.0,
     };
     let frame = ArdetFrame {
-        index: 0,
-        timestamp_s: 0.0,
-        pose: [
-            1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1., 0., 0., 0., 0., 1.,
-        ],
-        pose_kind: ArdetPoseKind::OpencvWorldFromCamera as u32,
-        fx: 500.0,
-        fy: 500.0,
-        cx: 320.0,
-        cy: 240.0,
-        width: w,
-        height: h,
-        gravity: [0.0, 1.0, 0.0],
-        gravity_frame: ArdetGravityFrame::Camera as u32,
-        points: std::ptr::null(),
-        n_points: 0,
-        point_stride: 3,
-        image: std::ptr::null(),
         depth: &d,
+        ..camera_frame([500.0, 500.0, 320.0, 240.0], w, h, [0.0, 1.0, 0.0])
     };
     let det = ArdetDetection {
         x0: 200.0,
