@@ -129,6 +129,27 @@ pub struct FusedDetection {
     pub p_map: f64,
     /// `loc`, `d`, `(D_w, D_h)` when the box held enough points.
     pub geometry: Option<Geometry>,
+    /// The persistent 3D object this detection was associated with by the object stage
+    /// ([`crate::ObjectStage`]); `None` when that stage is off (`()`) or the detection joined
+    /// no object (no geometry, or too weak to start one).
+    #[cfg_attr(
+        feature = "serde",
+        serde(default, skip_serializing_if = "Option::is_none")
+    )]
+    pub object: Option<ObjectId>,
+}
+
+/// The id of a persistent 3D object: unique within one object stage's life, never reused
+/// (not even after the object is evicted or deleted), and kept across save and load.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
+#[cfg_attr(feature = "serde", derive(serde::Serialize, serde::Deserialize))]
+#[cfg_attr(feature = "serde", serde(transparent))]
+pub struct ObjectId(pub u64);
+
+impl std::fmt::Display for ObjectId {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "#{}", self.0)
+    }
 }
 
 impl FusedDetection {

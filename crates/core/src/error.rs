@@ -16,6 +16,8 @@ pub enum StageKind {
     SemanticMap,
     /// [`crate::Fuser`].
     Fuser,
+    /// [`crate::ObjectStage`].
+    Objects,
 }
 
 impl std::fmt::Display for StageKind {
@@ -26,6 +28,7 @@ impl std::fmt::Display for StageKind {
             StageKind::ScaleFilter => "scale filter",
             StageKind::SemanticMap => "semantic map",
             StageKind::Fuser => "fuser",
+            StageKind::Objects => "object stage",
         };
         f.write_str(name)
     }

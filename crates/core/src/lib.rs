@@ -1,7 +1,7 @@
 //! # ardet-core
 //!
 //! The small core of [ardet](https://example.invalid/ardet): the data model of an AR frame,
-//! coordinate conventions, the 80 COCO categories, the five stage traits and the
+//! coordinate conventions, the 80 COCO categories, the six stage traits and the
 //! [`Pipeline`] that composes them. A consumer depends on this crate alone to write a stage of
 //! their own; the paper's stages live in `ardet-orient`, `ardet-scale`, `ardet-map` and
 //! `ardet-fuse`, and the facade crate `ardet` wires them together.
@@ -69,7 +69,7 @@ pub use bbox::BBox;
 pub use camera::Intrinsics;
 pub use category::Category;
 pub use conventions::{ArMatrix, from_arcore, from_arkit};
-pub use detection::{Detection, FusedDetection, Geometry, ScaleAssessment, UprightView};
+pub use detection::{Detection, FusedDetection, Geometry, ObjectId, ScaleAssessment, UprightView};
 pub use error::{Error, Result, StageKind};
 pub use frame::{ArFrame, DepthView, Gravity};
 pub use image::{
@@ -79,8 +79,8 @@ pub use image::{
 pub use pipeline::{BoxedPipeline, FrameOutput, Pipeline};
 pub use scale_range::{ScaleRange, ScaleTable};
 pub use stage::{
-    DetectContext, Detector, Factors, Fuser, MapContext, MapObservation, Orientation, ScaleContext,
-    ScaleFilter, SemanticMap,
+    DetectContext, Detector, Factors, Fuser, MapContext, MapObservation, ObjectContext,
+    ObjectStage, Orientation, ScaleContext, ScaleFilter, SemanticMap,
 };
 pub use view::View;
 

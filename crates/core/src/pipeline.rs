@@ -1,11 +1,11 @@
-//! [`Pipeline`]: spec §4's flow over any implementations of the five stages.
+//! [`Pipeline`]: spec §4's flow over any implementations of the six stages.
 
 use crate::detection::{Detection, FusedDetection, ScaleAssessment, UprightView};
 use crate::error::{Error, Result, StageKind};
 use crate::frame::ArFrame;
 use crate::stage::{
-    DetectContext, Detector, Factors, Fuser, MapContext, MapObservation, Orientation, ScaleContext,
-    ScaleFilter, SemanticMap,
+    DetectContext, Detector, Factors, Fuser, MapContext, MapObservation, ObjectContext,
+    ObjectStage, Orientation, ScaleContext, ScaleFilter, SemanticMap,
 };
 
 /// The result of one frame.
@@ -24,9 +24,11 @@ pub type BoxedPipeline = Pipeline<
     Box<dyn ScaleFilter + Send>,
     Box<dyn SemanticMap + Send>,
     Box<dyn Fuser + Send>,
+    Box<dyn ObjectStage + Send>,
 >;
 
-/// Runs orientation → detector → scale filter → semantic map → fuser on one frame at a time.
+/// Runs orientation → detector → scale filter → semantic map → fuser → object stage on one
+/// frame at a time.
 ///
 /// Every stage is a type parameter, so a pipeline of concrete stages is monomorphised and
 /// inlined, while [`Pipeline::boxed`] gives a [`BoxedPipeline`] whose stages are chosen at run
@@ -54,7 +56,7 @@ pub type BoxedPipeline = Pipeline<
 /// # Ok::<(), ardet_core::Error>(())
 /// ```
 #[derive(Debug, Clone, Default)]
-pub struct Pipeline<O = (), D = (), S = (), M = (), F = ()> {
+pub struct Pipeline<O = (), D = (), S = (), M = (), F = (), B = ()> {
     /// Stage 1: orientation correction.
     pub orientation: O,
     /// Stage 2: the 2D detector.
@@ -65,6 +67,8 @@ pub struct Pipeline<O = (), D = (), S = (), M = (), F = ()> {
     pub map: M,
     /// Stage 5: score fusion.
     pub fuser: F,
+    /// Stage 6 (optional, `()` = off): persistent 3D objects.
+    pub objects: B,
     scratch: Scratch,
 }
 
@@ -84,7 +88,8 @@ impl Pipeline {
 }
 
 impl<O, D, S, M, F> Pipeline<O, D, S, M, F> {
-    /// A pipeline of the given stages.
+    /// A pipeline of the given stages, without an object stage (`()`); add one with
+    /// [`Pipeline::with_objects`].
     pub fn from_stages(orientation: O, detector: D, scale_filter: S, map: M, fuser: F) -> Self {
         Pipeline {
             orientation,
@@ -92,62 +97,108 @@ impl<O, D, S, M, F> Pipeline<O, D, S, M, F> {
             scale_filter,
             map,
             fuser,
+            objects: (),
             scratch: Scratch::default(),
+        }
+    }
+}
+
+impl<O, D, S, M, F, B> Pipeline<O, D, S, M, F, B> {
+    fn rebuild<O2, D2, S2, M2, F2, B2>(
+        orientation: O2,
+        detector: D2,
+        scale_filter: S2,
+        map: M2,
+        fuser: F2,
+        objects: B2,
+        scratch: Scratch,
+    ) -> Pipeline<O2, D2, S2, M2, F2, B2> {
+        Pipeline {
+            orientation,
+            detector,
+            scale_filter,
+            map,
+            fuser,
+            objects,
+            scratch,
         }
     }
 
     /// Replaces the orientation stage.
-    pub fn with_orientation<O2>(self, orientation: O2) -> Pipeline<O2, D, S, M, F> {
-        Pipeline::from_stages(
+    pub fn with_orientation<O2>(self, orientation: O2) -> Pipeline<O2, D, S, M, F, B> {
+        Self::rebuild(
             orientation,
             self.detector,
             self.scale_filter,
             self.map,
             self.fuser,
+            self.objects,
+            self.scratch,
         )
     }
 
     /// Replaces the detector.
-    pub fn with_detector<D2>(self, detector: D2) -> Pipeline<O, D2, S, M, F> {
-        Pipeline::from_stages(
+    pub fn with_detector<D2>(self, detector: D2) -> Pipeline<O, D2, S, M, F, B> {
+        Self::rebuild(
             self.orientation,
             detector,
             self.scale_filter,
             self.map,
             self.fuser,
+            self.objects,
+            self.scratch,
         )
     }
 
     /// Replaces the scale filter.
-    pub fn with_scale_filter<S2>(self, scale_filter: S2) -> Pipeline<O, D, S2, M, F> {
-        Pipeline::from_stages(
+    pub fn with_scale_filter<S2>(self, scale_filter: S2) -> Pipeline<O, D, S2, M, F, B> {
+        Self::rebuild(
             self.orientation,
             self.detector,
             scale_filter,
             self.map,
             self.fuser,
+            self.objects,
+            self.scratch,
         )
     }
 
     /// Replaces the semantic map.
-    pub fn with_map<M2>(self, map: M2) -> Pipeline<O, D, S, M2, F> {
-        Pipeline::from_stages(
+    pub fn with_map<M2>(self, map: M2) -> Pipeline<O, D, S, M2, F, B> {
+        Self::rebuild(
             self.orientation,
             self.detector,
             self.scale_filter,
             map,
             self.fuser,
+            self.objects,
+            self.scratch,
         )
     }
 
     /// Replaces the fuser.
-    pub fn with_fuser<F2>(self, fuser: F2) -> Pipeline<O, D, S, M, F2> {
-        Pipeline::from_stages(
+    pub fn with_fuser<F2>(self, fuser: F2) -> Pipeline<O, D, S, M, F2, B> {
+        Self::rebuild(
             self.orientation,
             self.detector,
             self.scale_filter,
             self.map,
             fuser,
+            self.objects,
+            self.scratch,
+        )
+    }
+
+    /// Replaces the object stage (`()`, the default, is off).
+    pub fn with_objects<B2>(self, objects: B2) -> Pipeline<O, D, S, M, F, B2> {
+        Self::rebuild(
+            self.orientation,
+            self.detector,
+            self.scale_filter,
+            self.map,
+            self.fuser,
+            objects,
+            self.scratch,
         )
     }
 
@@ -159,24 +210,28 @@ impl<O, D, S, M, F> Pipeline<O, D, S, M, F> {
         S: ScaleFilter + Send + 'static,
         M: SemanticMap + Send + 'static,
         F: Fuser + Send + 'static,
+        B: ObjectStage + Send + 'static,
     {
-        Pipeline::from_stages(
+        Self::rebuild(
             Box::new(self.orientation),
             Box::new(self.detector),
             Box::new(self.scale_filter),
             Box::new(self.map),
             Box::new(self.fuser),
+            Box::new(self.objects),
+            self.scratch,
         )
     }
 }
 
-impl<O, D, S, M, F> Pipeline<O, D, S, M, F>
+impl<O, D, S, M, F, B> Pipeline<O, D, S, M, F, B>
 where
     O: Orientation,
     D: Detector,
     S: ScaleFilter,
     M: SemanticMap,
     F: Fuser,
+    B: ObjectStage,
 {
     /// Runs one frame and returns a fresh output (allocates; see [`Pipeline::run_into`]).
     pub fn run(&mut self, frame: &ArFrame<'_>) -> Result<FrameOutput> {
@@ -188,7 +243,8 @@ where
     /// Runs one frame into `output`, reusing its allocation.
     ///
     /// The frame is validated first; a stage that breaks its call protocol (a detection with a
-    /// non-finite box or `p_l ∉ [0, 1]`, a wrong number of assessments or map scores) is an
+    /// non-finite box or `p_l ∉ [0, 1]`, a wrong number of assessments or map scores, an
+    /// object stage that leaves `p ∉ [0, 1]`) is an
     /// [`Error::Stage`] naming the stage, never a panic.
     pub fn run_into(&mut self, frame: &ArFrame<'_>, output: &mut FrameOutput) -> Result<()> {
         frame.validate()?;
@@ -263,9 +319,25 @@ where
                         p_scale: a.p_scale,
                         p_map,
                         geometry: a.geometry,
+                        object: None,
                     }
                 }),
         );
+        self.objects
+            .associate(&ObjectContext::new(frame, &upright), &mut output.detections)?;
+        if let Some(i) = output
+            .detections
+            .iter()
+            .position(|d| !(0.0..=1.0).contains(&d.p))
+        {
+            return Err(Error::stage(
+                StageKind::Objects,
+                format!(
+                    "detections[{i}].p = {} is not in [0, 1]",
+                    output.detections[i].p
+                ),
+            ));
+        }
         Ok(())
     }
 }

@@ -1,14 +1,15 @@
-//! The five stage traits of spec §4 and their no-op implementations for `()`.
+//! The six stage traits of spec §4 and their no-op implementations for `()`.
 //!
 //! Each trait has one required method. [`crate::Pipeline`] calls them in this order for every
 //! frame: [`Orientation::upright`], [`Detector::detect`], [`ScaleFilter::assess`],
-//! [`SemanticMap::observe`], then [`Fuser::fuse`] once per detection. Implementations may keep
+//! [`SemanticMap::observe`], [`Fuser::fuse`] once per detection, then
+//! [`ObjectStage::associate`] on the frame's fused detections. Implementations may keep
 //! state between frames (`&mut self`); frames arrive in session order.
 
 use nalgebra::Point3;
 
 use crate::category::Category;
-use crate::detection::{Detection, Geometry, ScaleAssessment, UprightView};
+use crate::detection::{Detection, FusedDetection, Geometry, ScaleAssessment, UprightView};
 use crate::error::Result;
 use crate::frame::ArFrame;
 
@@ -207,6 +208,51 @@ impl Fuser for () {
     }
 }
 
+/// What an [`ObjectStage`] sees for one frame.
+#[derive(Debug, Clone, Copy)]
+#[non_exhaustive]
+pub struct ObjectContext<'f, 'a> {
+    /// The frame: its index, camera pose and intrinsics.
+    pub frame: &'f ArFrame<'a>,
+    /// The camera the detection boxes live in.
+    pub upright: &'f UprightView,
+}
+
+impl<'f, 'a> ObjectContext<'f, 'a> {
+    /// A context for one frame.
+    pub fn new(frame: &'f ArFrame<'a>, upright: &'f UprightView) -> Self {
+        ObjectContext { frame, upright }
+    }
+}
+
+/// Associates the fused detections of each frame with persistent 3D object instances (spec
+/// §5.5): the optional last stage, after the fuser.
+///
+/// Call protocol: once per frame with all of that frame's fused detections in detector
+/// order, each arriving with `object = None`. The stage may set each detection's `object`
+/// and may re-score `p` (an object-evidence fuser), keeping `p ∈ [0, 1]`; it must not change
+/// anything else, nor the number or order of the detections. [`crate::Pipeline`] checks
+/// that every `p` stays a probability.
+pub trait ObjectStage {
+    /// Associates (and possibly re-scores) the detections of one frame.
+    fn associate(
+        &mut self,
+        ctx: &ObjectContext<'_, '_>,
+        detections: &mut [FusedDetection],
+    ) -> Result<()>;
+}
+
+/// No object stage: detections keep `object = None` and their `p` (the paper's pipeline).
+impl ObjectStage for () {
+    fn associate(
+        &mut self,
+        _ctx: &ObjectContext<'_, '_>,
+        _detections: &mut [FusedDetection],
+    ) -> Result<()> {
+        Ok(())
+    }
+}
+
 macro_rules! forward_impls {
     ($($ty:ty),*) => {$(
         impl<T: Orientation + ?Sized> Orientation for $ty {
@@ -234,6 +280,11 @@ macro_rules! forward_impls {
                 (**self).fuse(detection, factors)
             }
         }
+        impl<T: ObjectStage + ?Sized> ObjectStage for $ty {
+            fn associate(&mut self, ctx: &ObjectContext<'_, '_>, detections: &mut [FusedDetection]) -> Result<()> {
+                (**self).associate(ctx, detections)
+            }
+        }
     )*};
 }
 
@@ -241,7 +292,7 @@ forward_impls!(Box<T>, &mut T);
 
 /// `Option<T>` of any stage: `Some(stage)` runs it, `None` behaves exactly as the stage's
 /// `()` no-op (identity orientation, no detections, [`ScaleAssessment::KEEP`], `p_map = 1`,
-/// `p = p_l`) — a stage switched on or off at run time without a second type, like tower's
+/// `p = p_l`, no object) — a stage switched on or off at run time without a second type, like tower's
 /// `option_layer`.
 ///
 /// ```
@@ -302,6 +353,19 @@ impl<T: Fuser> Fuser for Option<T> {
         match self {
             Some(stage) => stage.fuse(detection, factors),
             None => ().fuse(detection, factors),
+        }
+    }
+}
+
+impl<T: ObjectStage> ObjectStage for Option<T> {
+    fn associate(
+        &mut self,
+        ctx: &ObjectContext<'_, '_>,
+        detections: &mut [FusedDetection],
+    ) -> Result<()> {
+        match self {
+            Some(stage) => stage.associate(ctx, detections),
+            None => ().associate(ctx, detections),
         }
     }
 }
