@@ -27,10 +27,76 @@ pub struct MapConfig {
     /// [`ardet_core::limits::MAX_OBJECT_SIZE_M`] (so that every cell key of a coordinate within
     /// ±[`ardet_core::limits::MAX_COORDINATE_M`] fits in 34 bits).
     pub cell_size_m: f64,
+    /// How many superpoints the map may hold. The paper is silent (its map grows without
+    /// bound); the default [`MapCapacity::Unbounded`] is the paper's Alg. 1 exactly.
+    pub capacity: MapCapacity,
 }
 
 /// The smallest grid cell, metres: 1 mm.
 pub const MIN_CELL_SIZE_M: f64 = 1e-3;
+
+/// The largest budget [`MapCapacity::Bounded`] accepts: 10⁸ superpoints. A superpoint takes
+/// at least ~150 bytes in memory (about 100 in a map file), so a map this large is ≥ 15 GB,
+/// beyond any device ardet runs on; for no limit at all use [`MapCapacity::Unbounded`].
+pub const MAX_SUPERPOINTS: usize = 100_000_000;
+
+/// The capacity policy of [`crate::OnlineSemanticMap`] (spec §5.3, *Capacity*).
+///
+/// With no limit the map grows with every new place it sees: a static room replayed for 10⁵
+/// frames reaches ~15k superpoints, a corridor of new objects adds ~2.5 superpoints a frame
+/// (an hour at 30 fps is 108,000 frames), and the per-frame cost grows with the local density.
+/// A bounded map forgets the superpoints it has not seen for longest.
+///
+/// **Policy when bounded.** Each superpoint records `last_seen`: the frame index at which it
+/// was last created or updated (was in some detection's `S_in`). Precisely, `last_seen` is the
+/// map's frame clock, the highest [`ardet_core::MapContext::frame_index`] it has observed so
+/// far: that is the frame's own index whenever frame indices never decrease (the normal
+/// case), and it keeps a new session that restarts its numbering without [`clear`] from
+/// looking older than the superpoints it follows. After a frame's updates, while
+/// `len() > max_superpoints`, the superpoint with the smallest `(last_seen, id)` — the least
+/// recently seen, ties going to the oldest (lowest creation order) — is evicted. Inside a frame
+/// the map may exceed the budget; after [`observe_frame`] returns it never does. An evicted
+/// superpoint is gone: its scores, views and scales are forgotten, and a detection at its place
+/// later creates a new superpoint (with a new id). Superpoints are never merged (see spec
+/// §5.3).
+///
+/// **Cost.** Eviction is `O(log n)` amortised per evicted superpoint: a min-heap of
+/// `(last_seen, id)`, cleaned lazily (a stale entry is dropped when popped; the heap is rebuilt
+/// in `O(n)` when it holds more than twice `n` + 64 entries), and a binary search by id.
+/// Evicted superpoints are tombstones in the map's list and in the spatial grid (queries skip
+/// them) until a compaction, in `O(n)`, once the tombstones outnumber `max(n, 64)`: amortised
+/// `O(1)` per eviction. A bounded map's per-frame cost is the unbounded map's plus, per
+/// superpoint of `S_in` seen for the first time in the frame, one heap push (`O(1)`: its key is
+/// the largest). Nothing is ever scanned per frame.
+///
+/// Deterministic: the same configuration and frames give the same map, bit for bit. A bounded
+/// map whose budget is never exceeded is exactly the unbounded map.
+///
+/// [`clear`]: crate::OnlineSemanticMap::clear
+/// [`observe_frame`]: crate::OnlineSemanticMap::observe_frame
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+#[non_exhaustive]
+pub enum MapCapacity {
+    /// No limit: the paper's Alg. 1 exactly.
+    #[default]
+    Unbounded,
+    /// At most `max_superpoints` superpoints after every frame, the least recently seen evicted
+    /// first.
+    Bounded {
+        /// The budget: `1 ..=` [`MAX_SUPERPOINTS`].
+        max_superpoints: usize,
+    },
+}
+
+impl MapCapacity {
+    /// The budget, or `None` when unbounded.
+    pub fn max_superpoints(self) -> Option<usize> {
+        match self {
+            MapCapacity::Unbounded => None,
+            MapCapacity::Bounded { max_superpoints } => Some(max_superpoints),
+        }
+    }
+}
 
 impl Default for MapConfig {
     fn default() -> Self {
@@ -39,6 +105,7 @@ impl Default for MapConfig {
             no_geometry_p_map: 0.5,
             scales: ScaleTable::new(),
             cell_size_m: 2.0,
+            capacity: MapCapacity::Unbounded,
         }
     }
 }
@@ -74,6 +141,15 @@ impl MapConfig {
                 "cell_size_m",
                 "must lie in [1e-3, 1e4] m (MIN_CELL_SIZE_M, ardet_core::limits::MAX_OBJECT_SIZE_M)",
                 self.cell_size_m,
+            ));
+        }
+        if let MapCapacity::Bounded { max_superpoints } = self.capacity
+            && !(1..=MAX_SUPERPOINTS).contains(&max_superpoints)
+        {
+            return Err(invalid(
+                "capacity.max_superpoints",
+                "must lie in [1, 1e8] (MAX_SUPERPOINTS)",
+                max_superpoints as f64,
             ));
         }
         for (category, range) in self.scales.iter() {

@@ -81,12 +81,24 @@ pub enum MapError {
         expected: &'static [u8],
     },
     /// A map file of a format version this build does not read.
-    #[error("unsupported map file version {found} (this build reads version {supported})")]
+    #[error(
+        "unsupported map file version {found} (this build reads version {oldest} up to version \
+         {supported})"
+    )]
     UnsupportedVersion {
         /// The version in the file.
         found: u32,
-        /// The version this build reads and writes.
+        /// The oldest version this build reads.
+        oldest: u32,
+        /// The newest version this build reads, the one it writes.
         supported: u32,
+    },
+    /// Extension sections that cannot be saved: two share a tag, or there are more than
+    /// `u32::MAX`.
+    #[error("invalid map file sections: {reason}")]
+    InvalidSections {
+        /// What is wrong, naming the tag.
+        reason: String,
     },
     /// The input ended before the length its header announces.
     #[error("truncated map file: {expected_bytes} bytes announced, only {found_bytes} present")]

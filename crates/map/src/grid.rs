@@ -6,6 +6,10 @@
 //! superpoint's own data only once it is known to be inside the ball. The grid only
 //! pre-selects: the caller applies the exact test `‖sp.loc − loc‖ ≤ r` and sorts the survivors
 //! by index, so results are those of a brute-force scan in index order, bit for bit.
+//!
+//! Entries are superpoint positions in the map's list. An evicted superpoint (a bounded map,
+//! [`crate::MapCapacity`]) keeps its entry as a tombstone, which the map's queries skip, until
+//! the map compacts its list and calls [`Grid::rebuild`] with the new positions.
 
 use std::collections::HashMap;
 use std::hash::{BuildHasherDefault, Hasher};
@@ -101,6 +105,18 @@ impl Grid {
             .entry(key)
             .or_default()
             .push(Entry { index, loc });
+    }
+
+    /// Replaces every entry by `entries` (`(index, loc)`), keeping the cells that stay occupied
+    /// (and their memory) and dropping the others: `O(entries + cells)`.
+    pub(crate) fn rebuild(&mut self, entries: impl Iterator<Item = (usize, Point3<f64>)>) {
+        for cell in self.cells.values_mut() {
+            cell.clear();
+        }
+        for (index, loc) in entries {
+            self.insert(index, loc);
+        }
+        self.cells.retain(|_, cell| !cell.is_empty());
     }
 
     /// Calls `visit` on every entry whose cell overlaps the axis-aligned box around the ball of

@@ -11,8 +11,12 @@
 //!   `maxScale(l)`.
 //! - Neighbour queries go through a uniform hash grid whose per-query cost depends on the local
 //!   density only, never on the size of the map; results are bit-identical to a brute-force scan.
+//! - [`MapConfig::capacity`]: unbounded (the paper) by default, or [`MapCapacity::Bounded`]:
+//!   at most `max_superpoints`, the least recently seen evicted first.
 //! - [`OnlineSemanticMap::save`] / [`OnlineSemanticMap::load`]: a versioned, checksummed binary
-//!   file; every `f64` round-trips exactly ([`persist`] documents the layout).
+//!   file; every `f64` round-trips exactly ([`persist`] documents the layout). Other crates can
+//!   store opaque [`MapSection`]s in the same file
+//!   ([`OnlineSemanticMap::save_with_sections`]).
 //! - [`OnlineSemanticMap::snapshot`]: a read-only view of every superpoint, for drawing.
 //! - [`equations`]: Eqs. 3–8 as pure functions.
 //!
@@ -59,6 +63,7 @@ mod map;
 pub mod persist;
 mod small;
 
-pub use config::{MIN_CELL_SIZE_M, MapConfig};
+pub use config::{MAX_SUPERPOINTS, MIN_CELL_SIZE_M, MapCapacity, MapConfig};
 pub use error::MapError;
 pub use map::{OnlineSemanticMap, SuperpointView};
+pub use persist::MapSection;

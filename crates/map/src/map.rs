@@ -1,11 +1,12 @@
 //! [`OnlineSemanticMap`]: Alg. 1 of the paper, step by step as spec §5.3 fixes it.
 
-use std::cmp::Ordering;
+use std::cmp::{Ordering, Reverse};
+use std::collections::BinaryHeap;
 
 use ardet_core::{Category, Error, MapContext, MapObservation, ScaleRange, SemanticMap, StageKind};
 use nalgebra::{Point3, Vector3};
 
-use crate::config::MapConfig;
+use crate::config::{MapCapacity, MapConfig};
 use crate::equations::{
     angle_rad, incoming_score, map_probability, scale_index, scale_weight, score_increment,
     view_weight,
@@ -25,6 +26,12 @@ pub(crate) struct Superpoint {
     pub(crate) views: SmallList<Vector3<f64>, 2>,
     /// `list_scale`: integer scales `s = round(log2 d)`.
     pub(crate) scales: SmallList<i32, 3>,
+    /// Number in creation order over the life of the map, never reused ([`SuperpointView::index`]).
+    pub(crate) id: usize,
+    /// The map's frame clock when this superpoint was last created or updated.
+    pub(crate) last_seen: u64,
+    /// `false` once evicted: a tombstone, skipped by queries, until the next compaction.
+    pub(crate) alive: bool,
 }
 
 impl Superpoint {
@@ -74,8 +81,19 @@ impl Superpoint {
 #[derive(Debug, Clone, Copy, PartialEq)]
 #[non_exhaustive]
 pub struct SuperpointView<'a> {
-    /// Index in creation order (stable for the life of the map and across save/load).
+    /// The superpoint's id: its number in creation order, counted from 0 over the life of the
+    /// map (kept by save and load; [`OnlineSemanticMap::clear`] starts again at 0) and never
+    /// reused. While no superpoint has been evicted — always, in an unbounded map — the ids are
+    /// exactly `0..len()`, the superpoints' positions in [`OnlineSemanticMap::snapshot`]; after
+    /// evictions ([`crate::MapCapacity::Bounded`]) they have gaps, and the snapshot stays in
+    /// increasing id order. [`OnlineSemanticMap::superpoint`] finds a superpoint by its id.
+    /// (Only if the counter reached `usize::MAX`, which takes 2³² superpoints on a 32-bit target
+    /// and never happens on a 64-bit one, would the ids be renumbered, in creation order.)
     pub index: usize,
+    /// The map's frame clock when this superpoint was last created or updated (in some
+    /// detection's `S_in`): the frame index, when frame indices never decrease
+    /// ([`crate::MapCapacity`]). 0 for superpoints loaded from a version-1 map file.
+    pub last_seen: u64,
     /// `loc`, world frame.
     pub loc: Point3<f64>,
     /// The label with the highest score (ties: lowest category index).
@@ -91,10 +109,11 @@ pub struct SuperpointView<'a> {
 }
 
 impl<'a> SuperpointView<'a> {
-    fn new(index: usize, sp: &'a Superpoint) -> Self {
+    fn new(sp: &'a Superpoint) -> Self {
         let (top_label, top_score) = sp.top();
         SuperpointView {
-            index,
+            index: sp.id,
+            last_seen: sp.last_seen,
             loc: sp.loc,
             top_label,
             top_score,
@@ -122,45 +141,100 @@ impl<'a> SuperpointView<'a> {
 /// - The label check covers every observation, with geometry or not (spec §5.2: a category
 ///   the database lacks is an error).
 /// - `p_map` never reaches 1 ([`crate::equations::map_probability`]).
+/// - [`MapConfig::capacity`] may bound the number of superpoints ([`MapCapacity`]: the least
+///   recently seen are evicted after each frame); the default, unbounded, is Alg. 1 exactly.
 #[derive(Debug, Clone)]
 pub struct OnlineSemanticMap {
     config: MapConfig,
+    /// Every superpoint in creation order (ids strictly increasing), evicted ones included as
+    /// tombstones (`alive == false`, lists emptied) until the next compaction. Positions in
+    /// this list are what the grid and `s_in` hold; they change only at a compaction.
     superpoints: Vec<Superpoint>,
+    /// Number of live superpoints.
+    live: usize,
     grid: Grid,
+    /// The frame clock: the highest frame index observed (0 before the first frame).
+    latest_frame: u64,
+    /// The id the next new superpoint gets.
+    next_id: usize,
+    /// Bounded maps only: a min-heap of `(last_seen, id)` holding the current key of every live
+    /// superpoint, plus stale keys (a superpoint seen again, or evicted) dropped when popped.
+    recency: BinaryHeap<Reverse<(u64, usize)>>,
     /// Scratch: processing order of the current frame.
     order: Vec<usize>,
-    /// Scratch: `S_in` as `(index, D)`, sorted by index.
+    /// Scratch: `S_in` as `(position, D)`, sorted by position (= by id).
     s_in: Vec<(usize, f64)>,
 }
 
 impl PartialEq for OnlineSemanticMap {
-    /// Same configuration and same superpoints in the same order (the grid and scratch buffers
-    /// follow from them).
+    /// Same configuration, frame clock and id counter, and the same live superpoints (ids and
+    /// `last_seen` included) in the same order (the grid, tombstones and scratch buffers follow
+    /// from them or do not matter).
     fn eq(&self, other: &Self) -> bool {
-        self.config == other.config && self.superpoints == other.superpoints
+        self.config == other.config
+            && self.latest_frame == other.latest_frame
+            && self.next_id == other.next_id
+            && self.live == other.live
+            && self.live_superpoints().eq(other.live_superpoints())
     }
 }
+
+/// The live superpoints of a map in creation order, as views; an exact-size iterator.
+#[derive(Debug, Clone)]
+struct Live<'a> {
+    superpoints: std::slice::Iter<'a, Superpoint>,
+    left: usize,
+}
+
+impl<'a> Iterator for Live<'a> {
+    type Item = SuperpointView<'a>;
+
+    fn next(&mut self) -> Option<Self::Item> {
+        let sp = self.superpoints.by_ref().find(|sp| sp.alive)?;
+        self.left -= 1;
+        Some(SuperpointView::new(sp))
+    }
+
+    fn size_hint(&self) -> (usize, Option<usize>) {
+        (self.left, Some(self.left))
+    }
+}
+
+impl ExactSizeIterator for Live<'_> {}
 
 impl OnlineSemanticMap {
     /// An empty map; fails on a configuration out of its domain.
     pub fn new(config: MapConfig) -> Result<Self, MapError> {
         config.validate()?;
-        Ok(Self::from_parts(config, Vec::new()))
+        Ok(Self::from_parts(config, Vec::new(), 0, 0))
     }
 
-    /// A map holding `superpoints` (already validated), with its grid built.
-    pub(crate) fn from_parts(config: MapConfig, superpoints: Vec<Superpoint>) -> Self {
+    /// A map holding `superpoints` (already validated: alive, ids strictly increasing and below
+    /// `next_id`, `last_seen ≤ latest_frame`, at most the budget), with its grid and recency
+    /// heap built.
+    pub(crate) fn from_parts(
+        config: MapConfig,
+        superpoints: Vec<Superpoint>,
+        latest_frame: u64,
+        next_id: usize,
+    ) -> Self {
         let mut grid = Grid::new(config.cell_size_m);
         for (i, sp) in superpoints.iter().enumerate() {
             grid.insert(i, sp.loc);
         }
-        OnlineSemanticMap {
+        let mut map = OnlineSemanticMap {
             config,
+            live: superpoints.len(),
             superpoints,
             grid,
+            latest_frame,
+            next_id,
+            recency: BinaryHeap::new(),
             order: Vec::new(),
             s_in: Vec::new(),
-        }
+        };
+        map.rebuild_recency();
+        map
     }
 
     /// The configuration.
@@ -170,41 +244,68 @@ impl OnlineSemanticMap {
 
     /// Number of superpoints.
     pub fn len(&self) -> usize {
-        self.superpoints.len()
+        self.live
     }
 
     /// Whether the map holds no superpoint.
     pub fn is_empty(&self) -> bool {
-        self.superpoints.is_empty()
+        self.live == 0
     }
 
-    /// Removes every superpoint (a new session), keeping the configuration.
+    /// Removes every superpoint (a new session), keeping the configuration; ids start again at
+    /// 0 and the frame clock at 0.
     pub fn clear(&mut self) {
         self.superpoints.clear();
+        self.live = 0;
         self.grid = Grid::new(self.config.cell_size_m);
+        self.latest_frame = 0;
+        self.next_id = 0;
+        self.recency.clear();
     }
 
-    pub(crate) fn superpoints(&self) -> &[Superpoint] {
-        &self.superpoints
+    /// The frame clock: the highest [`MapContext::frame_index`] observed since the map was
+    /// created or cleared (kept by save and load; 0 before the first frame and for a
+    /// version-1 map file). New and updated superpoints get it as their `last_seen`.
+    pub fn latest_frame(&self) -> u64 {
+        self.latest_frame
     }
 
-    /// Superpoint `index` (creation order), if it exists.
+    /// The live superpoints in creation order.
+    pub(crate) fn live_superpoints(&self) -> impl Iterator<Item = &Superpoint> + '_ {
+        self.superpoints.iter().filter(|sp| sp.alive)
+    }
+
+    /// The id the next new superpoint gets.
+    pub(crate) fn next_id(&self) -> usize {
+        self.next_id
+    }
+
+    /// The superpoint whose id ([`SuperpointView::index`]) is `index`, if it exists (it may
+    /// have been evicted). `O(1)` while nothing has been evicted, `O(log n)` after.
     pub fn superpoint(&self, index: usize) -> Option<SuperpointView<'_>> {
-        self.superpoints
-            .get(index)
-            .map(|sp| SuperpointView::new(index, sp))
+        let position = match self.superpoints.get(index) {
+            // Without evictions, ids are positions.
+            Some(sp) if sp.id == index => index,
+            _ => self
+                .superpoints
+                .binary_search_by_key(&index, |sp| sp.id)
+                .ok()?,
+        };
+        let sp = &self.superpoints[position];
+        sp.alive.then(|| SuperpointView::new(sp))
     }
 
-    /// Every superpoint in creation order, read-only.
+    /// Every superpoint in creation order (increasing id), read-only.
     pub fn snapshot(&self) -> impl ExactSizeIterator<Item = SuperpointView<'_>> + '_ {
-        self.superpoints
-            .iter()
-            .enumerate()
-            .map(|(i, sp)| SuperpointView::new(i, sp))
+        Live {
+            superpoints: self.superpoints.iter(),
+            left: self.live,
+        }
     }
 
     /// Updates the map with one frame and pushes one `p_map` per observation onto `p_map`, in
-    /// input order (Alg. 1, spec §5.3 steps 1–7).
+    /// input order (Alg. 1, spec §5.3 steps 1–7); then, when the map is bounded, evicts the
+    /// least recently seen superpoints until it is within its budget ([`MapCapacity`]).
     pub fn observe_frame(
         &mut self,
         ctx: &MapContext,
@@ -212,6 +313,7 @@ impl OnlineSemanticMap {
         p_map: &mut Vec<f64>,
     ) -> Result<(), MapError> {
         self.validate_frame(ctx, observations)?;
+        self.latest_frame = self.latest_frame.max(ctx.frame_index);
         let base = p_map.len();
         p_map.resize(base + observations.len(), self.config.no_geometry_p_map);
 
@@ -227,15 +329,23 @@ impl OnlineSemanticMap {
                 .unwrap_or(Ordering::Equal)
                 .then(a.cmp(&b))
         });
+        let mut result = Ok(());
         for &i in &order {
             let obs = &observations[i];
             if let Some(geometry) = &obs.geometry {
-                p_map[base + i] =
-                    self.observe_one(obs.label, obs.p_l, geometry.loc, ctx.camera_center)?;
+                match self.observe_one(obs.label, obs.p_l, geometry.loc, ctx.camera_center) {
+                    Ok(p) => p_map[base + i] = p,
+                    Err(e) => {
+                        result = Err(e);
+                        break;
+                    }
+                }
             }
         }
         self.order = order;
-        Ok(())
+        // Even after an (unreachable: the frame was validated) error, the budget holds.
+        self.enforce_capacity();
+        result
     }
 
     /// Checks everything `observe_frame` relies on, before any change.
@@ -352,6 +462,8 @@ impl OnlineSemanticMap {
         let append_view = v_diff_deg >= 45.0;
         let append_scale = s_diff >= 1.0;
         let mut any_within_min = false;
+        let now = self.latest_frame;
+        let bounded = self.is_bounded();
         for &(i, dist) in &self.s_in {
             let sp = &mut self.superpoints[i];
             sp.add_score(label, score_increment(e_in, dist, min_scale));
@@ -362,20 +474,35 @@ impl OnlineSemanticMap {
                 sp.scales.push(s_in);
             }
             any_within_min |= dist <= min_scale;
+            // Seen now (capacity policy); the old heap key goes stale.
+            if sp.last_seen != now {
+                sp.last_seen = now;
+                if bounded {
+                    self.recency.push(Reverse((now, sp.id)));
+                }
+            }
         }
 
         // Step 6: a new superpoint when none (before this detection) lies within minScale(l).
         let new_index = if any_within_min {
             None
         } else {
+            let id = self.new_id();
             let index = self.superpoints.len();
             self.superpoints.push(Superpoint {
                 loc,
                 scores: SmallList::one((label, e_in)),
                 views: SmallList::one(v_in),
                 scales: SmallList::one(s_in),
+                id,
+                last_seen: now,
+                alive: true,
             });
+            self.live += 1;
             self.grid.insert(index, loc);
+            if bounded {
+                self.recency.push(Reverse((now, id)));
+            }
             Some(index)
         };
 
@@ -396,21 +523,25 @@ impl OnlineSemanticMap {
         Ok(map_probability(e_l, e_o))
     }
 
-    /// Fills `self.s_in` with `(index, D)` of every superpoint with `D = ‖sp.loc − center‖ ≤
-    /// radius_m`, sorted by index: exactly what a scan of all superpoints in order yields.
+    /// Fills `self.s_in` with `(position, D)` of every live superpoint with
+    /// `D = ‖sp.loc − center‖ ≤ radius_m`, sorted by position: exactly what a scan of all
+    /// superpoints in creation order yields.
     fn collect_within(&mut self, center: &Point3<f64>, radius_m: f64) {
         let OnlineSemanticMap {
             superpoints,
             grid,
             s_in,
+            live,
             ..
         } = self;
         s_in.clear();
+        // Tombstones stay in the grid until a compaction; without any, skip the check.
+        let any_dead = *live != superpoints.len();
         // A cell lookup costs a few distance tests: past this many cells, scanning is cheaper.
         let max_cells = superpoints.len() as u64 / 4 + 64;
         let indexed = grid.for_each_candidate(center, radius_m, max_cells, |e| {
             let dist = (e.loc - center).norm();
-            if dist <= radius_m {
+            if dist <= radius_m && (!any_dead || superpoints[e.index].alive) {
                 s_in.push((e.index, dist));
             }
         });
@@ -419,9 +550,98 @@ impl OnlineSemanticMap {
         } else {
             s_in.extend(superpoints.iter().enumerate().filter_map(|(i, sp)| {
                 let dist = (sp.loc - center).norm();
-                (dist <= radius_m).then_some((i, dist))
+                (dist <= radius_m && sp.alive).then_some((i, dist))
             }));
         }
+    }
+
+    fn is_bounded(&self) -> bool {
+        self.config.capacity != MapCapacity::Unbounded
+    }
+
+    /// The next id. Ids are `usize` and never reused: should the counter ever reach
+    /// `usize::MAX` (only conceivable on a 32-bit target, after 2³² superpoints), every
+    /// superpoint is first renumbered by its position (creation order is kept).
+    fn new_id(&mut self) -> usize {
+        if self.next_id == usize::MAX {
+            self.renumber();
+        }
+        let id = self.next_id;
+        self.next_id += 1;
+        id
+    }
+
+    /// Gives every superpoint, tombstones included, its position as id. Positions do not
+    /// change (the caller's `s_in` stays valid).
+    fn renumber(&mut self) {
+        for (i, sp) in self.superpoints.iter_mut().enumerate() {
+            sp.id = i;
+        }
+        self.next_id = self.superpoints.len();
+        self.rebuild_recency();
+    }
+
+    /// The capacity policy ([`MapCapacity`]): evicts the live superpoint of least
+    /// `(last_seen, id)` while the map is over its budget; `O(log n)` amortised per eviction.
+    fn enforce_capacity(&mut self) {
+        let Some(max) = self.config.capacity.max_superpoints() else {
+            return;
+        };
+        // Stale keys are at most twice the live ones (plus slack): amortised O(1) per push.
+        if self.recency.len() > 2 * self.live + 64 {
+            self.rebuild_recency();
+        }
+        while self.live > max {
+            let Some(Reverse((last_seen, id))) = self.recency.pop() else {
+                // Unreachable: every live superpoint has its key in the heap.
+                break;
+            };
+            let Ok(position) = self.superpoints.binary_search_by_key(&id, |sp| sp.id) else {
+                continue; // evicted and compacted away
+            };
+            let sp = &mut self.superpoints[position];
+            if !sp.alive || sp.last_seen != last_seen {
+                continue; // a stale key
+            }
+            // A tombstone: the lists' memory is freed; queries skip it.
+            sp.alive = false;
+            sp.scores = SmallList::from_vec(Vec::new());
+            sp.views = SmallList::from_vec(Vec::new());
+            sp.scales = SmallList::from_vec(Vec::new());
+            self.live -= 1;
+        }
+        let dead = self.superpoints.len() - self.live;
+        if dead >= self.live.max(64) {
+            self.compact();
+        }
+    }
+
+    /// Drops the tombstones and rebuilds the grid from the live superpoints: `O(n)`, run once
+    /// the tombstones outnumber `max(n, 64)`, so amortised `O(1)` per eviction.
+    fn compact(&mut self) {
+        if self.live == self.superpoints.len() {
+            return;
+        }
+        self.superpoints.retain(|sp| sp.alive);
+        self.grid.rebuild(
+            self.superpoints
+                .iter()
+                .enumerate()
+                .map(|(i, sp)| (i, sp.loc)),
+        );
+    }
+
+    /// Refills the recency heap with the key of every live superpoint (bounded maps only).
+    fn rebuild_recency(&mut self) {
+        let mut keys = std::mem::take(&mut self.recency).into_vec();
+        keys.clear();
+        if self.is_bounded() {
+            keys.extend(
+                self.live_superpoints()
+                    .map(|sp| Reverse((sp.last_seen, sp.id))),
+            );
+        }
+        self.recency = BinaryHeap::from(keys);
     }
 }
 

@@ -459,3 +459,56 @@ fn snapshot_top_label_ties_go_to_the_lowest_category_index() {
     assert!(chair().index() < couch().index());
     assert_eq!((sp.top_label, sp.top_score), (chair(), 1.0));
 }
+
+fn bounded(max_superpoints: usize) -> OnlineSemanticMap {
+    let config = MapConfig {
+        capacity: MapCapacity::Bounded { max_superpoints },
+        ..MapConfig::with_scales(table())
+    };
+    OnlineSemanticMap::new(config).unwrap()
+}
+
+/// Should the id counter reach `usize::MAX` (a 32-bit target after 2³² superpoints), the
+/// superpoints are renumbered by position, in creation order, and everything still works.
+#[test]
+fn an_exhausted_id_counter_renumbers_in_creation_order() {
+    let mut m = bounded(2);
+    frame(&mut m, [0.0; 3], &[obs(chair(), 0.8, [0.0, 0.0, 2.0])]);
+    frame(&mut m, [0.0; 3], &[obs(chair(), 0.8, [9.0, 0.0, 2.0])]);
+    m.next_id = usize::MAX - 1;
+    frame(&mut m, [0.0; 3], &[obs(chair(), 0.8, [18.0, 0.0, 2.0])]);
+    assert_eq!(m.superpoint(usize::MAX - 1).unwrap().loc.x, 18.0);
+    // The next new superpoint finds the counter at usize::MAX: ids become positions (the
+    // evicted superpoint 0 is a tombstone at position 0).
+    frame(&mut m, [0.0; 3], &[obs(chair(), 0.8, [27.0, 0.0, 2.0])]);
+    let ids: Vec<_> = m.snapshot().map(|sp| (sp.index, sp.loc.x)).collect();
+    assert_eq!(ids, [(2, 18.0), (3, 27.0)]);
+    assert_eq!(m.next_id, 4);
+    assert_eq!(m.superpoint(3).unwrap().loc.x, 27.0);
+    // Seeing an old place again finds it under its new id.
+    frame(&mut m, [0.0; 3], &[obs(chair(), 0.8, [18.0, 0.0, 2.0])]);
+    assert_eq!(m.len(), 2);
+    assert_eq!(m.superpoint(2).unwrap().scores[0].1, 0.8 + 1.0);
+}
+
+#[test]
+fn an_evicted_superpoint_frees_its_lists_and_compaction_rebuilds_the_grid() {
+    let mut m = bounded(1);
+    for i in 0..200 {
+        let x = 9.0 * (i % 100) as f64;
+        frame(&mut m, [x, 0.0, 0.0], &[obs(chair(), 0.8, [x, 0.0, 2.0])]);
+        assert_eq!(m.len(), 1);
+        // Tombstones never outnumber max(live, 64).
+        assert!(m.superpoints.len() <= 1 + 64, "{}", m.superpoints.len());
+        assert!(
+            m.superpoints
+                .iter()
+                .filter(|sp| !sp.alive)
+                .all(|sp| sp.scores.as_slice().is_empty() && sp.views.as_slice().is_empty())
+        );
+    }
+    // The second lap created new superpoints: every old one had been evicted.
+    assert_eq!(m.snapshot().next().unwrap().index, 199);
+    // The heap never holds much more than the live keys.
+    assert!(m.recency.len() <= 2 * m.len() + 64 + 2);
+}

@@ -1,27 +1,43 @@
-//! Saving and loading a map: a versioned, checksummed binary file.
+//! Saving and loading a map: a versioned, checksummed binary file, with room for the data of
+//! other crates (extension sections).
 //!
-//! Layout (all integers and floats little-endian; floats as their IEEE-754 bits, so every `f64`
-//! round-trips exactly):
+//! Layout of version 2, the version written (all integers and floats little-endian; floats as
+//! their IEEE-754 bits, so every `f64` round-trips exactly):
 //!
 //! ```text
 //! magic        8 bytes  "ARDETMAP"
-//! version      u32      FORMAT_VERSION
+//! version      u32      FORMAT_VERSION (2)
 //! payload_len  u64      bytes of payload
 //! payload:
 //!   k_s, no_geometry_p_map, cell_size_m           3 × f64
 //!   n_ranges u32, then per range:                 category index u8, width_m 2 × f64, height_m 2 × f64
-//!   n_superpoints u64, then per superpoint:
+//!   n_superpoints u64, then per superpoint, in creation order:
 //!     loc                                         3 × f64
 //!     n_scores u32, then (category index u8, score f64) sorted by index
 //!     n_views  u32, then view                     3 × f64
 //!     n_scales u32, then scale                    i32
+//!     id                                          u64, strictly increasing, < next_id
+//!     last_seen                                   u64, ≤ latest_frame
+//!   capacity                                      kind u8 (0 unbounded, 1 bounded), max_superpoints u64 (0 when unbounded)
+//!   latest_frame                                  u64, the map's frame clock
+//!   next_id                                       u64, the id of the next new superpoint
+//!   n_sections u32, then per section:             tag [u8; 8] (unique), len u64, len bytes
 //! crc32        u32      CRC-32 (IEEE) of every byte before it
 //! ```
 //!
+//! Version 1 is the same without the per-superpoint `id` and `last_seen` and without anything
+//! after the last superpoint; it loads as an unbounded map with ids `0..n`, every `last_seen`
+//! and the frame clock 0, `next_id = n` and no sections. Version 2 keeps every byte offset of
+//! version 1 up to the first superpoint's `id`, so tools that patch the configuration or the
+//! first superpoint read both.
+//!
 //! Loading reads the whole announced length, checks that nothing follows, verifies the checksum,
 //! then decodes and validates everything into a fresh map: a truncated, extended or corrupt file
-//! is an error and nothing is half-loaded.
+//! is an error and nothing is half-loaded. Every count and length (superpoints, list entries,
+//! sections, section bytes) is checked against the payload bytes left before anything is
+//! allocated for it.
 
+use std::collections::BTreeSet;
 use std::fs::File;
 use std::io::{BufReader, BufWriter, Read, Write};
 use std::path::Path;
@@ -29,24 +45,60 @@ use std::path::Path;
 use ardet_core::{Category, ScaleRange, ScaleTable};
 use nalgebra::{Point3, Vector3};
 
-use crate::config::MapConfig;
+use crate::config::{MapCapacity, MapConfig};
 use crate::error::MapError;
 use crate::map::{OnlineSemanticMap, Superpoint};
 use crate::small::SmallList;
 
 /// The magic bytes every map file starts with.
 pub const MAGIC: &[u8; 8] = b"ARDETMAP";
-/// The file format version this build writes and reads.
-pub const FORMAT_VERSION: u32 = 1;
+/// The file format version this build writes; it reads every version from
+/// [`OLDEST_FORMAT_VERSION`] up to this one.
+pub const FORMAT_VERSION: u32 = 2;
+/// The oldest file format version this build reads.
+pub const OLDEST_FORMAT_VERSION: u32 = 1;
 const HEADER_LEN: usize = 8 + 4 + 8;
 const CRC_LEN: usize = 4;
 
-/// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), table-driven.
+/// An extension section of a map file: opaque bytes that another crate (an object tracker, say)
+/// stores in the same checksummed, atomically saved file as the map, under an 8-byte tag.
+///
+/// The map never interprets the bytes. Tags are any 8 bytes, unique within a file; by
+/// convention ASCII, NUL-padded, with a version digit (`*b"TRACKER1"`). Sections come back
+/// from [`OnlineSemanticMap::load_with_sections`] in the order they were saved.
+#[derive(Clone, PartialEq, Eq, Hash)]
+pub struct MapSection {
+    /// The section's tag.
+    pub tag: [u8; 8],
+    /// Its contents.
+    pub bytes: Vec<u8>,
+}
+
+impl MapSection {
+    /// A section of `bytes` tagged `tag`.
+    pub fn new(tag: [u8; 8], bytes: Vec<u8>) -> Self {
+        MapSection { tag, bytes }
+    }
+}
+
+impl std::fmt::Debug for MapSection {
+    /// The tag and the length only: sections can hold megabytes.
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("MapSection")
+            .field("tag", &format_args!("b\"{}\"", self.tag.escape_ascii()))
+            .field("len", &self.bytes.len())
+            .finish()
+    }
+}
+
+/// CRC-32 (IEEE 802.3, reflected, polynomial 0xEDB88320), slicing by 8 bytes.
 #[derive(Debug, Clone, Copy)]
 struct Crc32(u32);
 
-const CRC_TABLE: [u32; 256] = {
-    let mut table = [0u32; 256];
+/// `CRC_TABLES[0]` is the classic byte table; `CRC_TABLES[k][b]` is the CRC of byte `b`
+/// followed by `k` zero bytes.
+const CRC_TABLES: [[u32; 256]; 8] = {
+    let mut tables = [[0u32; 256]; 8];
     let mut i = 0;
     while i < 256 {
         let mut c = i as u32;
@@ -59,10 +111,20 @@ const CRC_TABLE: [u32; 256] = {
             };
             k += 1;
         }
-        table[i] = c;
+        tables[0][i] = c;
         i += 1;
     }
-    table
+    let mut t = 1;
+    while t < 8 {
+        let mut i = 0;
+        while i < 256 {
+            let prev = tables[t - 1][i];
+            tables[t][i] = (prev >> 8) ^ tables[0][(prev & 0xFF) as usize];
+            i += 1;
+        }
+        t += 1;
+    }
+    tables
 };
 
 impl Crc32 {
@@ -70,9 +132,22 @@ impl Crc32 {
         Crc32(0xFFFF_FFFF)
     }
     fn update(&mut self, bytes: &[u8]) {
+        let t = &CRC_TABLES;
         let mut c = self.0;
-        for &b in bytes {
-            c = CRC_TABLE[((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
+        let mut chunks = bytes.chunks_exact(8);
+        for b in &mut chunks {
+            let lo = c ^ u32::from_le_bytes([b[0], b[1], b[2], b[3]]);
+            c = t[7][(lo & 0xFF) as usize]
+                ^ t[6][((lo >> 8) & 0xFF) as usize]
+                ^ t[5][((lo >> 16) & 0xFF) as usize]
+                ^ t[4][(lo >> 24) as usize]
+                ^ t[3][b[4] as usize]
+                ^ t[2][b[5] as usize]
+                ^ t[1][b[6] as usize]
+                ^ t[0][b[7] as usize];
+        }
+        for &b in chunks.remainder() {
+            c = t[0][((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
         }
         self.0 = c;
     }
@@ -98,6 +173,9 @@ impl<W: Write> CrcWriter<W> {
     fn u32(&mut self, v: u32) -> std::io::Result<()> {
         self.put(&v.to_le_bytes())
     }
+    fn u64(&mut self, v: u64) -> std::io::Result<()> {
+        self.put(&v.to_le_bytes())
+    }
 }
 
 /// A list length as the format's `u32`. Lists are far shorter than `u32::MAX`: at most 80
@@ -108,21 +186,54 @@ fn count_u32(n: usize) -> u32 {
     u32::try_from(n).unwrap_or(u32::MAX)
 }
 
+/// Refuses what the format cannot hold: duplicate tags, more than `u32::MAX` sections.
+fn check_sections(sections: &[MapSection]) -> Result<u32, MapError> {
+    let n = u32::try_from(sections.len()).map_err(|_| MapError::InvalidSections {
+        reason: format!("{} sections, at most u32::MAX", sections.len()),
+    })?;
+    let mut tags = BTreeSet::new();
+    for s in sections {
+        if !tags.insert(s.tag) {
+            return Err(MapError::InvalidSections {
+                reason: format!("two sections share the tag b\"{}\"", s.tag.escape_ascii()),
+            });
+        }
+    }
+    Ok(n)
+}
+
 impl OnlineSemanticMap {
-    /// Writes the map (configuration and every superpoint) to `w`. Buffer `w` if it is a file.
+    /// Writes the map (configuration, every superpoint, the frame clock) to `w`, in format
+    /// version 2 with no extension section. Buffer `w` if it is a file.
     pub fn save(&self, w: impl Write) -> Result<(), MapError> {
-        let sps = self.superpoints();
+        self.save_with_sections(w, &[])
+    }
+
+    /// [`OnlineSemanticMap::save`], followed by `sections` in their order, all under the file's
+    /// one checksum. Fails before writing anything when two sections share a tag.
+    pub fn save_with_sections(
+        &self,
+        w: impl Write,
+        sections: &[MapSection],
+    ) -> Result<(), MapError> {
+        let n_sections = check_sections(sections)?;
         let ranges: Vec<(Category, ScaleRange)> =
             self.config().scales.iter().map(|(c, r)| (c, *r)).collect();
         let mut payload_len: u64 = 3 * 8 + 4 + ranges.len() as u64 * (1 + 4 * 8) + 8;
-        for sp in sps {
+        for sp in self.live_superpoints() {
             payload_len += 3 * 8
                 + 4
                 + sp.scores.as_slice().len() as u64 * 9
                 + 4
                 + sp.views.as_slice().len() as u64 * 24
                 + 4
-                + sp.scales.as_slice().len() as u64 * 4;
+                + sp.scales.as_slice().len() as u64 * 4
+                + 8
+                + 8;
+        }
+        payload_len += 1 + 8 + 8 + 8 + 4;
+        for s in sections {
+            payload_len = payload_len.saturating_add(8 + 8 + s.bytes.len() as u64);
         }
         let mut out = CrcWriter {
             inner: w,
@@ -130,7 +241,7 @@ impl OnlineSemanticMap {
         };
         out.put(MAGIC)?;
         out.u32(FORMAT_VERSION)?;
-        out.put(&payload_len.to_le_bytes())?;
+        out.u64(payload_len)?;
         let config = self.config();
         out.f64(config.k_s)?;
         out.f64(config.no_geometry_p_map)?;
@@ -142,8 +253,8 @@ impl OnlineSemanticMap {
                 out.f64(v)?;
             }
         }
-        out.put(&(sps.len() as u64).to_le_bytes())?;
-        for sp in sps {
+        out.u64(self.len() as u64)?;
+        for sp in self.live_superpoints() {
             for v in sp.loc.iter() {
                 out.f64(*v)?;
             }
@@ -167,6 +278,22 @@ impl OnlineSemanticMap {
             for s in scales {
                 out.put(&s.to_le_bytes())?;
             }
+            out.u64(sp.id as u64)?;
+            out.u64(sp.last_seen)?;
+        }
+        let (kind, max) = match config.capacity {
+            MapCapacity::Unbounded => (0u8, 0u64),
+            MapCapacity::Bounded { max_superpoints } => (1, max_superpoints as u64),
+        };
+        out.put(&[kind])?;
+        out.u64(max)?;
+        out.u64(self.latest_frame())?;
+        out.u64(self.next_id() as u64)?;
+        out.u32(n_sections)?;
+        for s in sections {
+            out.put(&s.tag)?;
+            out.u64(s.bytes.len() as u64)?;
+            out.put(&s.bytes)?;
         }
         let crc = out.crc.value();
         out.inner.write_all(&crc.to_le_bytes())?;
@@ -174,9 +301,16 @@ impl OnlineSemanticMap {
         Ok(())
     }
 
-    /// Reads a map written by [`OnlineSemanticMap::save`]: the same configuration and the same
-    /// superpoints, every `f64` bit-exact.
-    pub fn load(mut r: impl Read) -> Result<Self, MapError> {
+    /// Reads a map written by [`OnlineSemanticMap::save`] (or by `save_with_sections`, whose
+    /// sections are checked and dropped): the same configuration and the same superpoints,
+    /// every `f64` bit-exact. Reads format versions 1 and 2.
+    pub fn load(r: impl Read) -> Result<Self, MapError> {
+        Self::load_with_sections(r).map(|(map, _)| map)
+    }
+
+    /// [`OnlineSemanticMap::load`], also returning the file's extension sections in file order
+    /// (none for a version-1 file).
+    pub fn load_with_sections(mut r: impl Read) -> Result<(Self, Vec<MapSection>), MapError> {
         let mut header = [0u8; HEADER_LEN];
         let got = read_up_to(&mut r, &mut header)?;
         let magic_len = got.min(MAGIC.len());
@@ -193,9 +327,10 @@ impl OnlineSemanticMap {
             });
         }
         let version = u32::from_le_bytes([header[8], header[9], header[10], header[11]]);
-        if version != FORMAT_VERSION {
+        if !(OLDEST_FORMAT_VERSION..=FORMAT_VERSION).contains(&version) {
             return Err(MapError::UnsupportedVersion {
                 found: version,
+                oldest: OLDEST_FORMAT_VERSION,
                 supported: FORMAT_VERSION,
             });
         }
@@ -228,15 +363,32 @@ impl OnlineSemanticMap {
         if stored != computed {
             return Err(MapError::ChecksumMismatch { stored, computed });
         }
-        decode_payload(payload)
+        decode_payload(payload, version)
     }
 
-    /// [`OnlineSemanticMap::save`] to a file, atomically: the map is written to a temporary
-    /// file beside `path` (`.<name>.tmp-<pid>-<n>`), flushed to disk (`fsync`), renamed over `path`
-    /// and the folder is synced. A crash, a `kill -9` or a full disk at any moment leaves
-    /// either the previous file or the new one, whole; never a torn or empty file. Errors name
-    /// the file; on error the temporary file is removed.
+    /// [`OnlineSemanticMap::save`] to a file, atomically (see
+    /// [`OnlineSemanticMap::save_to_path_with_sections`]).
     pub fn save_to_path(&self, path: impl AsRef<Path>) -> Result<(), MapError> {
+        self.save_to_path_with_sections(path, &[])
+    }
+
+    /// [`OnlineSemanticMap::save_with_sections`] to a file, atomically: the file is written to a
+    /// temporary file beside `path` (`.<name>.tmp-<pid>-<n>`), flushed to disk (`fsync`), renamed
+    /// over `path`, and the folder is synced. A crash, a `kill -9` or a full disk at any moment
+    /// leaves either the previous file or the new one, whole; never a torn or empty file.
+    /// Errors name the file; on error the temporary file is removed.
+    ///
+    /// A save that is killed leaves its temporary file behind. On Linux, each successful save
+    /// then removes the temporaries of earlier saves to the same `path` whose process is gone
+    /// (its pid has no `/proc` entry) and that belong to the same user as the saved file; a
+    /// save in flight in this process or another live one is never touched. (Only a save
+    /// running in another pid namespace on a shared folder could look dead; it would then
+    /// fail with an error, its own target untouched.) Elsewhere stale temporaries stay.
+    pub fn save_to_path_with_sections(
+        &self,
+        path: impl AsRef<Path>,
+        sections: &[MapSection],
+    ) -> Result<(), MapError> {
         let path = path.as_ref();
         let name = path
             .file_name()
@@ -249,11 +401,11 @@ impl OnlineSemanticMap {
         // pid and a per-process counter: two saves in flight never share a temporary file.
         static SAVES: std::sync::atomic::AtomicU64 = std::sync::atomic::AtomicU64::new(0);
         let n = SAVES.fetch_add(1, std::sync::atomic::Ordering::Relaxed);
-        let tmp = folder.join(format!(".{name}.tmp-{}-{n}", std::process::id()));
+        let tmp = folder.join(temporary_name(&name, std::process::id(), n));
         let write = || -> Result<(), MapError> {
             let file = File::create(&tmp)?;
-            let mut w = BufWriter::new(file);
-            self.save(&mut w)?;
+            let mut w = BufWriter::with_capacity(1 << 16, file);
+            self.save_with_sections(&mut w, sections)?;
             let file = w.into_inner().map_err(|e| MapError::from(e.into_error()))?;
             file.sync_all()?;
             drop(file);
@@ -265,19 +417,84 @@ impl OnlineSemanticMap {
         write().map_err(|e| {
             let _ = std::fs::remove_file(&tmp);
             e.with_path(path)
-        })
+        })?;
+        remove_stale_temporaries(folder, &name, path);
+        Ok(())
     }
 
     /// [`OnlineSemanticMap::load`] from a file; errors name the file.
     pub fn load_from_path(path: impl AsRef<Path>) -> Result<Self, MapError> {
+        Self::load_from_path_with_sections(path).map(|(map, _)| map)
+    }
+
+    /// [`OnlineSemanticMap::load_with_sections`] from a file; errors name the file.
+    pub fn load_from_path_with_sections(
+        path: impl AsRef<Path>,
+    ) -> Result<(Self, Vec<MapSection>), MapError> {
         let path = path.as_ref();
-        let read = || -> Result<Self, MapError> {
+        let read = || -> Result<(Self, Vec<MapSection>), MapError> {
             let file = File::open(path)?;
-            Self::load(BufReader::new(file))
+            Self::load_with_sections(BufReader::new(file))
         };
         read().map_err(|e| e.with_path(path))
     }
 }
+
+/// The temporary file of save number `n` of process `pid` to a file named `name`.
+fn temporary_name(name: &str, pid: u32, n: u64) -> String {
+    format!(".{name}.tmp-{pid}-{n}")
+}
+
+/// The pid in `file_name` when it is a temporary file of a save to `name`
+/// ([`temporary_name`]), exactly.
+fn temporary_pid(file_name: &str, name: &str) -> Option<u32> {
+    let rest = file_name.strip_prefix('.')?.strip_prefix(name)?;
+    let (pid, n) = rest.strip_prefix(".tmp-")?.split_once('-')?;
+    let digits = |s: &str| !s.is_empty() && s.bytes().all(|b| b.is_ascii_digit());
+    if !(digits(pid) && digits(n)) {
+        return None;
+    }
+    n.parse::<u64>().ok()?;
+    pid.parse().ok()
+}
+
+/// Removes the temporaries of dead saves to `path` (see
+/// [`OnlineSemanticMap::save_to_path_with_sections`]); best effort, errors ignored.
+#[cfg(target_os = "linux")]
+fn remove_stale_temporaries(folder: &Path, name: &str, path: &Path) {
+    use std::os::unix::fs::MetadataExt;
+
+    // Without procfs, a live process cannot be told from a dead one: touch nothing.
+    if !Path::new("/proc/self").exists() {
+        return;
+    }
+    let Ok(owner) = std::fs::metadata(path).map(|m| m.uid()) else {
+        return;
+    };
+    let Ok(entries) = std::fs::read_dir(folder) else {
+        return;
+    };
+    let me = std::process::id();
+    for entry in entries.flatten() {
+        let file_name = entry.file_name();
+        let Some(pid) = file_name.to_str().and_then(|f| temporary_pid(f, name)) else {
+            continue;
+        };
+        if pid == me || Path::new(&format!("/proc/{pid}")).exists() {
+            continue;
+        }
+        let ours = entry
+            .metadata()
+            .is_ok_and(|m| m.is_file() && m.uid() == owner);
+        if ours {
+            let _ = std::fs::remove_file(entry.path());
+        }
+    }
+}
+
+/// Stale temporaries are only removed on Linux.
+#[cfg(not(target_os = "linux"))]
+fn remove_stale_temporaries(_folder: &Path, _name: &str, _path: &Path) {}
 
 /// Reads until `buf` is full or the input ends; returns the bytes read.
 fn read_up_to(r: &mut impl Read, buf: &mut [u8]) -> Result<usize, MapError> {
@@ -387,7 +604,30 @@ impl<'a> Cursor<'a> {
     }
 }
 
-fn decode_payload(payload: &[u8]) -> Result<OnlineSemanticMap, MapError> {
+impl<'a> Cursor<'a> {
+    /// The next `len` bytes; `len` must have been checked against the bytes left.
+    fn slice(&mut self, len: usize, what: &str) -> Result<&'a [u8], MapError> {
+        let end = self.pos.checked_add(len).filter(|&e| e <= self.bytes.len());
+        let Some(end) = end else {
+            return Err(self.corrupt(format!("payload ends inside {what}")));
+        };
+        let bytes = &self.bytes[self.pos..end];
+        self.pos = end;
+        Ok(bytes)
+    }
+
+    /// A `u64` that must fit in `usize` (ids, budgets).
+    fn usize(&mut self, what: &str) -> Result<usize, MapError> {
+        let v = self.u64(what)?;
+        usize::try_from(v).map_err(|_| self.corrupt(format!("{what} {v} does not fit in usize")))
+    }
+}
+
+fn decode_payload(
+    payload: &[u8],
+    version: u32,
+) -> Result<(OnlineSemanticMap, Vec<MapSection>), MapError> {
+    let v2 = version >= 2;
     let mut c = Cursor {
         bytes: payload,
         pos: 0,
@@ -411,17 +651,21 @@ fn decode_payload(payload: &[u8]) -> Result<OnlineSemanticMap, MapError> {
             return Err(c.corrupt(format!("range of {category} listed twice")));
         }
     }
-    let config = MapConfig {
+    // The capacity comes after the superpoints (version 2); it is checked there.
+    let mut config = MapConfig {
         k_s,
         no_geometry_p_map,
         scales,
         cell_size_m,
+        capacity: MapCapacity::Unbounded,
     };
     config.validate().map_err(|e| c.corrupt(e.to_string()))?;
 
-    let n_sp = c.count("superpoint count", 24 + 12, true)?;
+    let min_superpoint_bytes = if v2 { 24 + 12 + 16 } else { 24 + 12 };
+    let n_sp = c.count("superpoint count", min_superpoint_bytes, true)?;
     let mut superpoints = Vec::with_capacity(n_sp);
-    for _ in 0..n_sp {
+    let mut max_last_seen = 0u64;
+    for i in 0..n_sp {
         let loc = Point3::new(
             c.coordinate("superpoint loc")?,
             c.coordinate("superpoint loc")?,
@@ -466,20 +710,109 @@ fn decode_payload(payload: &[u8]) -> Result<OnlineSemanticMap, MapError> {
         for _ in 0..n {
             scales.push(c.i32("scale")?);
         }
+        let (id, last_seen) = if v2 {
+            let at = c.pos;
+            let id = c.usize("superpoint id")?;
+            if superpoints
+                .last()
+                .is_some_and(|prev: &Superpoint| prev.id >= id)
+            {
+                return Err(MapError::Corrupt {
+                    offset: HEADER_LEN + at,
+                    reason: format!("superpoint ids not strictly increasing (id {id})"),
+                });
+            }
+            (id, c.u64("last_seen")?)
+        } else {
+            (i, 0)
+        };
+        max_last_seen = max_last_seen.max(last_seen);
         superpoints.push(Superpoint {
             loc,
             scores: SmallList::from_vec(scores),
             views: SmallList::from_vec(views),
             scales: SmallList::from_vec(scales),
+            id,
+            last_seen,
+            alive: true,
         });
     }
+
+    let (latest_frame, next_id, sections) = if v2 {
+        let at = c.pos;
+        let kind = c.u8("capacity kind")?;
+        let max = c.u64("max_superpoints")?;
+        config.capacity = match (kind, max) {
+            (0, 0) => MapCapacity::Unbounded,
+            (1, max) => MapCapacity::Bounded {
+                max_superpoints: usize::try_from(max).unwrap_or(usize::MAX),
+            },
+            (0, max) => {
+                return Err(c.corrupt(format!("unbounded capacity with max_superpoints {max}")));
+            }
+            (kind, _) => {
+                return Err(MapError::Corrupt {
+                    offset: HEADER_LEN + at,
+                    reason: format!("capacity kind {kind} (0 unbounded, 1 bounded)"),
+                });
+            }
+        };
+        let corrupt_at = |reason: String| MapError::Corrupt {
+            offset: HEADER_LEN + at,
+            reason,
+        };
+        config.validate().map_err(|e| corrupt_at(e.to_string()))?;
+        if let Some(max) = config.capacity.max_superpoints()
+            && n_sp > max
+        {
+            return Err(corrupt_at(format!(
+                "{n_sp} superpoints in a map bounded to {max}"
+            )));
+        }
+        let latest_frame = c.u64("latest_frame")?;
+        if max_last_seen > latest_frame {
+            return Err(c.corrupt(format!(
+                "a superpoint last seen at frame {max_last_seen}, after latest_frame {latest_frame}"
+            )));
+        }
+        let next_id = c.usize("next_id")?;
+        if let Some(last) = superpoints.last()
+            && last.id >= next_id
+        {
+            return Err(c.corrupt(format!(
+                "superpoint id {} not below next_id {next_id}",
+                last.id
+            )));
+        }
+        let n_sections = c.count("section count", 16, false)?;
+        let mut sections = Vec::with_capacity(n_sections);
+        let mut tags = BTreeSet::new();
+        for _ in 0..n_sections {
+            let tag = c.take::<8>("section tag")?;
+            if !tags.insert(tag) {
+                return Err(c.corrupt(format!(
+                    "section tag b\"{}\" listed twice",
+                    tag.escape_ascii()
+                )));
+            }
+            let len = c.count("section length", 1, true)?;
+            let bytes = c.slice(len, "a section")?.to_vec();
+            sections.push(MapSection { tag, bytes });
+        }
+        (latest_frame, next_id, sections)
+    } else {
+        (0, n_sp, Vec::new())
+    };
     if c.pos != payload.len() {
-        return Err(c.corrupt(format!(
-            "{} bytes left after the last superpoint",
-            payload.len() - c.pos
-        )));
+        let what = if v2 {
+            "the last section"
+        } else {
+            "the last superpoint"
+        };
+        return Err(c.corrupt(format!("{} bytes left after {what}", payload.len() - c.pos)));
     }
-    Ok(OnlineSemanticMap::from_parts(config, superpoints))
+    let map = OnlineSemanticMap::from_parts(config, superpoints, latest_frame, next_id);
+    Ok((map, sections))
 }
 
 #[cfg(test)]
@@ -491,5 +824,54 @@ mod tests {
         let mut c = Crc32::new();
         c.update(b"123456789");
         assert_eq!(c.value(), 0xCBF4_3926);
+    }
+
+    /// Slicing by 8 gives the byte-at-a-time CRC for every length and split.
+    #[test]
+    fn crc32_by_slices_equals_crc32_by_bytes() {
+        let data: Vec<u8> = (0u32..300)
+            .map(|i| (i.wrapping_mul(2_654_435_761) >> 13) as u8)
+            .collect();
+        let bytewise = |bytes: &[u8]| {
+            let mut c = 0xFFFF_FFFFu32;
+            for &b in bytes {
+                c = CRC_TABLES[0][((c ^ u32::from(b)) & 0xFF) as usize] ^ (c >> 8);
+            }
+            c ^ 0xFFFF_FFFF
+        };
+        for len in 0..data.len() {
+            for split in [0, 1, 3, 8, 13] {
+                let split = split.min(len);
+                let mut c = Crc32::new();
+                c.update(&data[..split]);
+                c.update(&data[split..len]);
+                assert_eq!(c.value(), bytewise(&data[..len]), "len {len} split {split}");
+            }
+        }
+    }
+
+    #[test]
+    fn temporary_names_are_recognised_exactly() {
+        let name = temporary_name("map.bin", 123, 4);
+        assert_eq!(name, ".map.bin.tmp-123-4");
+        assert_eq!(temporary_pid(&name, "map.bin"), Some(123));
+        for other in [
+            ".map.bin.tmp-123-",
+            ".map.bin.tmp--4",
+            ".map.bin.tmp-+12-4",
+            ".map.bin.tmp-12-4x",
+            ".map.bin.tmp-12",
+            "map.bin.tmp-12-4",
+            ".map.bin",
+            ".other.tmp-12-4",
+            ".map.bin.tmp-1.tmp-12-4",
+        ] {
+            assert_eq!(temporary_pid(other, "map.bin"), None, "{other}");
+        }
+        // The temporaries of a file named like a temporary are its own, not the other's.
+        assert_eq!(
+            temporary_pid(".map.bin.tmp-1.tmp-12-4", "map.bin.tmp-1"),
+            Some(12)
+        );
     }
 }

@@ -113,15 +113,25 @@ pub struct RefSuperpoint {
     pub scores: Vec<(Category, f64)>,
     pub views: Vec<Vector3<f64>>,
     pub scales: Vec<i32>,
+    /// Creation number, never reused.
+    pub id: usize,
+    /// Frame index of the last creation or update.
+    pub last_seen: u64,
 }
 
 /// spec §5.3 with no index: every query scans every superpoint, `S_update` is recomputed by a
-/// full scan after steps 5–6.
+/// full scan after steps 5–6. With `capacity`, the capacity policy by a full scan too: after
+/// each frame, while over budget, remove the superpoint of least `(last_seen, id)`.
 #[derive(Debug, Clone)]
 pub struct BruteForceMap {
     pub scales: ScaleTable,
     pub k_s: f64,
     pub superpoints: Vec<RefSuperpoint>,
+    /// `max_superpoints`, or `None` for unbounded.
+    pub capacity: Option<usize>,
+    /// Frames observed so far: the next frame's index (as [`run`] numbers them).
+    pub frames: u64,
+    pub next_id: usize,
 }
 
 impl BruteForceMap {
@@ -130,10 +140,35 @@ impl BruteForceMap {
             scales,
             k_s: 0.2,
             superpoints: Vec::new(),
+            capacity: None,
+            frames: 0,
+            next_id: 0,
         }
     }
 
+    pub fn bounded(scales: ScaleTable, max_superpoints: usize) -> Self {
+        BruteForceMap {
+            capacity: Some(max_superpoints),
+            ..Self::new(scales)
+        }
+    }
+
+    /// One frame, with index [`BruteForceMap::frames`].
     pub fn observe(&mut self, frame: &Frame) -> Vec<f64> {
+        let p_map = self.observe_updates(frame);
+        if let Some(max) = self.capacity {
+            while self.superpoints.len() > max {
+                let oldest = (0..self.superpoints.len())
+                    .min_by_key(|&i| (self.superpoints[i].last_seen, self.superpoints[i].id))
+                    .unwrap();
+                self.superpoints.remove(oldest);
+            }
+        }
+        self.frames += 1;
+        p_map
+    }
+
+    fn observe_updates(&mut self, frame: &Frame) -> Vec<f64> {
         let mut p_map = vec![0.5; frame.observations.len()];
         let mut order: Vec<usize> = (0..frame.observations.len())
             .filter(|&i| frame.observations[i].geometry.is_some())
@@ -213,6 +248,7 @@ impl BruteForceMap {
             if s_diff >= 1.0 {
                 sp.scales.push(s_in);
             }
+            sp.last_seen = self.frames;
         }
         if !before.iter().any(|&(_, dd)| dd <= min_s) {
             self.superpoints.push(RefSuperpoint {
@@ -220,7 +256,10 @@ impl BruteForceMap {
                 scores: vec![(l, e_in)],
                 views: vec![v_in],
                 scales: vec![s_in],
+                id: self.next_id,
+                last_seen: self.frames,
             });
+            self.next_id += 1;
         }
         let (mut e_l, mut e_o) = (0.0_f64, 0.0_f64);
         for sp in &self.superpoints {
@@ -343,6 +382,27 @@ pub fn new_map(cell_size_m: f64) -> ardet_map::OnlineSemanticMap {
     let mut config = ardet_map::MapConfig::with_scales(table());
     config.cell_size_m = cell_size_m;
     ardet_map::OnlineSemanticMap::new(config).unwrap()
+}
+
+/// [`new_map`] bounded to `max_superpoints`.
+pub fn new_bounded_map(cell_size_m: f64, max_superpoints: usize) -> ardet_map::OnlineSemanticMap {
+    let mut config = ardet_map::MapConfig::with_scales(table());
+    config.cell_size_m = cell_size_m;
+    config.capacity = ardet_map::MapCapacity::Bounded { max_superpoints };
+    ardet_map::OnlineSemanticMap::new(config).unwrap()
+}
+
+/// `(id, last_seen)` of every superpoint, in snapshot order.
+pub fn ids(map: &ardet_map::OnlineSemanticMap) -> Vec<(usize, u64)> {
+    map.snapshot().map(|sp| (sp.index, sp.last_seen)).collect()
+}
+
+/// The reference's `(id, last_seen)` in the same form as [`ids`].
+pub fn ref_ids(map: &BruteForceMap) -> Vec<(usize, u64)> {
+    map.superpoints
+        .iter()
+        .map(|sp| (sp.id, sp.last_seen))
+        .collect()
 }
 
 /// Feeds `frames` to `map`; returns the bit patterns of every p_map.
