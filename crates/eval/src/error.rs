@@ -54,6 +54,26 @@ pub enum Error {
         /// What is wrong.
         message: String,
     },
+    /// A 3D box, score or threshold given to [`crate::boxes3d`] is rejected (not finite, a
+    /// size ≤ 0, a score outside `[0, 1]`, ...).
+    #[error("boxes3d: {field}: {message}")]
+    Boxes3d {
+        /// The offending field, e.g. `predictions[3].bbox.size`.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The input of [`crate::tracking::evaluate_tracking`] (or of its assignment solver) is
+    /// rejected: a non-finite box, `x1 < x0`, an id used twice in one frame, a threshold out
+    /// of range. `field` names the sequence, the frame and the field, e.g.
+    /// `sequences[1].frames[7].hyp[2].bbox`.
+    #[error("tracking: {field}: {message}")]
+    Tracking {
+        /// Path of the offending value.
+        field: String,
+        /// What is wrong with it.
+        message: String,
+    },
     /// A PNG could not be encoded or written.
     #[error("{}: PNG: {source}", path.display())]
     Png {
@@ -68,6 +88,13 @@ pub enum Error {
 pub type Result<T, E = Error> = std::result::Result<T, E>;
 
 impl Error {
+    pub(crate) fn boxes3d(field: impl Into<String>, message: impl Into<String>) -> Self {
+        Error::Boxes3d {
+            field: field.into(),
+            message: message.into(),
+        }
+    }
+
     pub(crate) fn field(file: &str, field: impl Into<String>, message: impl Into<String>) -> Self {
         Error::Field {
             file: file.to_owned(),

@@ -10,6 +10,8 @@
 //! - [`CocoInstances`] and [`load_results`] read COCO JSON with errors that name the file and
 //!   the field.
 //! - [`report`] renders the paper's Tables 1 and 2 next to ours and draws the plots.
+//! - [`tracking`] scores 2D multi-object tracking: CLEAR MOT and IDF1 as py-motmetrics 1.4.0,
+//!   HOTA as TrackEval 1.3.0 (workspace test `tracking_cross_check`, to 1e-9).
 //!
 //! ```
 //! use ardet_eval::{CocoInstances, evaluate, results_from_json_str};
@@ -31,12 +33,14 @@
 //! ```
 #![deny(missing_docs)]
 
+pub mod boxes3d;
 mod coco;
 pub mod cocoeval;
 mod error;
 mod numpy;
 pub mod report;
 pub mod tide;
+pub mod tracking;
 
 pub use coco::{
     CocoAnnotation, CocoCategory, CocoDetection, CocoImage, CocoInstances, load_results,
