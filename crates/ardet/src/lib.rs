@@ -39,6 +39,7 @@
 
 pub mod conformance;
 pub mod paper;
+pub mod state;
 
 pub use ardet_core as core;
 pub use ardet_core::{
@@ -47,5 +48,6 @@ pub use ardet_core::{
 };
 pub use ardet_fuse as fuse;
 pub use ardet_map as map;
+pub use ardet_objects as objects;
 pub use ardet_orient as orient;
 pub use ardet_scale as scale;

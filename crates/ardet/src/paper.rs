@@ -9,6 +9,7 @@
 use ardet_core::{Detector, Pipeline};
 use ardet_fuse::PaperFuser;
 use ardet_map::{MapConfig, OnlineSemanticMap};
+use ardet_objects::{ObjectConfig, ObjectTracker};
 use ardet_orient::{GravityOrientation, OrientConfig};
 use ardet_scale::{PaperScaleFilter, ScaleDb, ScaleFilterConfig};
 
@@ -138,6 +139,13 @@ pub enum PaperError {
         #[source]
         source: ardet_map::MapError,
     },
+    /// The object stage configuration is invalid.
+    #[error("object stage configuration: {source}")]
+    Objects {
+        /// The cause.
+        #[source]
+        source: ardet_objects::ObjectError,
+    },
 }
 
 /// The paper's pipeline over any detector `D`.
@@ -151,6 +159,39 @@ pub type PaperPipeline<D> = Pipeline<
     Option<OnlineSemanticMap>,
     PaperFuser,
 >;
+
+/// The paper's pipeline followed by the object stage (spec §5.5): persistent 3D objects.
+pub type ObjectPipeline<D> = Pipeline<
+    Option<GravityOrientation>,
+    D,
+    Option<PaperScaleFilter>,
+    Option<OnlineSemanticMap>,
+    PaperFuser,
+    ObjectTracker,
+>;
+
+/// [`paper_pipeline`] followed by an [`ObjectTracker`] with `objects` (its `scales` come from
+/// `config.scale_db`, like the map's; a table that is neither empty nor `scale_db`'s is
+/// refused). With `objects.rescore` off, every factor and `p` equal the paper pipeline's;
+/// only `object` is set.
+pub fn paper_pipeline_with_objects<D: Detector>(
+    detector: D,
+    config: PaperConfig,
+    objects: ObjectConfig,
+) -> Result<ObjectPipeline<D>, PaperError> {
+    if !objects.scales.is_empty() && &objects.scales != config.scale_db.table() {
+        return Err(PaperError::Conflict {
+            field: "objects.scales",
+            reason: "the object stage's maxScale comes from scale_db; set scale_db instead",
+        });
+    }
+    let objects = ObjectConfig {
+        scales: config.scale_db.table().clone(),
+        ..objects
+    };
+    let tracker = ObjectTracker::new(objects).map_err(|source| PaperError::Objects { source })?;
+    Ok(paper_pipeline(detector, config)?.with_objects(tracker))
+}
 
 /// Builds the paper's pipeline around `detector` (see [`PaperPipeline`]).
 pub fn paper_pipeline<D: Detector>(
