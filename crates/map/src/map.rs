@@ -15,6 +15,9 @@ use crate::error::MapError;
 use crate::grid::Grid;
 use crate::small::SmallList;
 
+/// A cosine between two unit views above this means an angle below 45° beyond any rounding.
+const CLEARLY_WITHIN_45_DEG: f64 = std::f64::consts::FRAC_1_SQRT_2 + 1e-6;
+
 /// One superpoint: `(loc, list_score, list_view, list_scale)` of paper §3.3.
 #[derive(Debug, Clone, PartialEq)]
 pub(crate) struct Superpoint {
@@ -441,10 +444,22 @@ impl OnlineSemanticMap {
         } else {
             let mut angle = f64::INFINITY;
             let mut s_diff = f64::INFINITY;
+            // `v_diff` only decides w_v (Eq. 5) and whether v_in is appended, and both are the
+            // same for every `v_diff < 45°`: once a view is clearly within 45° (cosine above
+            // cos 45° + 1e-6, far beyond rounding), its exact angle is taken and the other
+            // views are skipped. Every result is the same as with the full minimum.
+            let mut under_45 = false;
             for &(i, _) in &self.s_in {
                 let sp = &self.superpoints[i];
-                for v in sp.views.as_slice() {
-                    angle = angle.min(angle_rad(&v_in, v));
+                if !under_45 {
+                    for v in sp.views.as_slice() {
+                        if v_in.dot(v) > CLEARLY_WITHIN_45_DEG {
+                            angle = angle.min(angle_rad(&v_in, v));
+                            under_45 = true;
+                            break;
+                        }
+                        angle = angle.min(angle_rad(&v_in, v));
+                    }
                 }
                 for &s in sp.scales.as_slice() {
                     s_diff = s_diff.min((i64::from(s_in) - i64::from(s)).unsigned_abs() as f64);
