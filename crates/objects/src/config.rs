@@ -13,7 +13,8 @@ pub struct ObjectConfig {
     /// whose category the table lacks is an error.
     pub scales: ScaleTable,
     /// 3D gate: a detection may join an object when the distance from its implied object
-    /// centre to the object's centre is at most `gate_distance · maxScale(l)` (default 0.5).
+    /// centre to the object's centre is at most `gate_distance · min(maxScale(l_d),
+    /// maxScale(l_o))`, the smaller of the two labels' scales (default 0.5).
     pub gate_distance: f64,
     /// 2D gate: the IoU of the detection's box with the hull of the object's projected 3D box
     /// must be at least this (default 0.1), when the object has a box in front of the camera.
@@ -35,8 +36,9 @@ pub struct ObjectConfig {
     /// Unmatched detections start a new object only when their final `p` is at least this
     /// (default 0.2).
     pub min_start_p: f64,
-    /// Capacity: at most this many objects are kept; past it the least recently seen are
-    /// evicted, lost ones first, then tentative, then confirmed (`None`: unbounded).
+    /// Capacity: at most this many objects are kept. Past it, the stage evicts down to 7/8 of
+    /// it in one pass: lost objects first, then tentative, then confirmed, the least recently
+    /// seen first within each (`None`: unbounded).
     pub max_objects: Option<usize>,
     /// The object-evidence fuser (`ALL+OBJ`): re-score `p` by the object's label evidence
     /// (spec §5.5.4). Off by default: the stage then only associates and never changes `p`.

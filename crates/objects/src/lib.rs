@@ -9,15 +9,15 @@
 //! - **Association** ([`ObjectTracker`], spec §5.5.1): a detection may join an object when
 //!   (1) its label is the object's best label or holds at least `label_share` of the object's
 //!   evidence, (2) its implied object centre — `loc` pushed back by half the object's extent
-//!   along the view — lies within `gate_distance · maxScale(l)` of the object's centre
+//!   along the view — lies within `gate_distance · min(maxScale(l_d), maxScale(l_o))` of the object's centre
 //!   (horizontally), and (3) its box overlaps the hull of the object's projected 3D box with
 //!   IoU ≥ `min_iou`. Pairs are taken greedily by ascending cost `distance/maxScale + 1 − IoU`
 //!   (ties: detection order, then creation order), each detection and object at most once.
 //!   Unmatched detections with geometry and `p ≥ min_start_p` start tentative objects.
-//! - **The box** (spec §5.5.2): from up to 32 view samples. Height: the medians of where the
+//! - **The box** (spec §5.5.2): from up to 16 view samples. Height: the medians of where the
 //!   box's top and bottom edge rays meet the vertical plane through `loc`. Footprint: the
 //!   apparent widths `D_w` of Eq. 1 seen from azimuths `φ_i` fit
-//!   `D_w,i = w·|sin(φ_i − ψ)| + d·|cos(φ_i − ψ)|` by least squares over yaw `ψ` in 2° steps
+//!   `D_w,i = w·|sin(φ_i − ψ)| + d·|cos(φ_i − ψ)|` by least squares over yaw `ψ` (10° steps, then 2° around the best)
 //!   (one side only: the box faces the camera, `d = w`). Centre: the median of each view's
 //!   `loc` pushed back by half the extent along that view. Sides are bounded by `2·maxScale(l)`.
 //! - **Life cycle** (spec §5.5.3): confirmed after `confirm_hits` sightings; lost after
@@ -58,7 +58,7 @@
 //!     tracker.observe_frame(i, Vector3::y(), &view, &mut dets)?;
 //!     assert_eq!(dets[0].object.map(|id| id.0), Some(0)); // the same object every frame
 //! }
-//! let chair_3d = &tracker.objects()[0];
+//! let chair_3d = tracker.objects().next().expect("one object");
 //! assert_eq!(chair_3d.state(), ObjectState::Confirmed);
 //! assert_eq!(chair_3d.views(), 4);
 //! # Ok::<(), Box<dyn std::error::Error>>(())

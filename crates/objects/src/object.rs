@@ -240,7 +240,7 @@ impl ViewSample {
 }
 
 /// At most this many view samples per object; older ones are overwritten in turn.
-pub const MAX_SAMPLES: usize = 32;
+pub const MAX_SAMPLES: usize = 16;
 
 /// One persistent object (spec §5.5).
 #[derive(Debug, Clone, PartialEq)]
@@ -257,6 +257,8 @@ pub struct TrackedObject {
     pub(crate) misses_in_view: u32,
     pub(crate) samples: Vec<ViewSample>,
     pub(crate) next_sample: usize,
+    /// The tracker's grid cell of `bbox.center` (derived, not saved).
+    pub(crate) cell: (i64, i64),
 }
 
 impl TrackedObject {
@@ -340,14 +342,16 @@ impl TrackedObject {
     }
 }
 
-/// Median of `values` (even count: mean of the two middle values), sorting in place.
+/// Median of `values` (even count: mean of the two middle values), reordering in place.
 fn median(values: &mut [f64]) -> f64 {
-    values.sort_unstable_by(f64::total_cmp);
-    let n = values.len();
-    if n % 2 == 1 {
-        values[n / 2]
+    let (n, mid) = (values.len(), values.len() / 2);
+    let (lower, m, _) = values.select_nth_unstable_by(mid, f64::total_cmp);
+    let m = *m;
+    if n % 2 == 0 {
+        let below = lower.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        0.5 * (below + m)
     } else {
-        0.5 * (values[n / 2 - 1] + values[n / 2])
+        m
     }
 }
 
@@ -355,8 +359,6 @@ fn median(values: &mut [f64]) -> f64 {
 const MIN_AZIMUTH_SPREAD_RAD: f64 = 20.0 * std::f64::consts::PI / 180.0;
 /// Weight λ of the square-footprint prior in the width/depth fit, in views.
 const PRIOR_WEIGHT: f64 = 1.0;
-/// Yaw candidates of the width/depth fit: `[0°, 90°)` in steps of 2°.
-const YAW_STEPS: usize = 45;
 
 /// Fits the gravity-aligned box to an object's view samples (spec §5.5.2); `max_side` bounds
 /// every side (`2·maxScale(l)`). `samples` must not be empty.
@@ -370,29 +372,33 @@ pub(crate) fn fit_box(frame: &UpFrame, samples: &[ViewSample], max_side: f64) ->
         median(&mut buf[..n])
     };
     let clamp = |x: f64| x.clamp(0.01, max_side.max(0.01));
+    // sin/cos of every azimuth once; sin(φ − ψ) and cos(φ − ψ) by the difference formulas.
+    let mut trig = [(0.0_f64, 0.0_f64); MAX_SAMPLES];
+    for (t, s) in trig.iter_mut().zip(samples) {
+        *t = s.azimuth.sin_cos();
+    }
 
     // Width and depth from the apparent widths W_i = w·|sin(φ_i − ψ)| + d·|cos(φ_i − ψ)|, by
     // least squares with a prior pulling both sides towards the median apparent width W̃
     // (weight λ = 1, one view's worth): Σ (W_i − a_i·w − b_i·d)² + λ((w − W̃)² + (d − W̃)²).
     // Few or similar views then give a square footprint instead of a degenerate one.
     let prior = fill(&|s| s.width);
-    let spread = samples.iter().enumerate().any(|(i, a)| {
-        samples[i + 1..]
-            .iter()
-            .any(|b| (a.azimuth - b.azimuth).sin().abs() >= MIN_AZIMUTH_SPREAD_RAD.sin())
+    // Views that can separate width from depth: one at least 20° (modulo a half turn) from the
+    // first kept view.
+    let (sin_0, cos_0) = trig[0];
+    let spread = trig[1..n].iter().any(|&(sin_phi, cos_phi)| {
+        (sin_phi * cos_0 - cos_phi * sin_0).abs() >= MIN_AZIMUTH_SPREAD_RAD.sin()
     });
     let (width, depth, yaw) = if spread {
-        let mut best = (f64::INFINITY, prior, prior, 0.0);
-        for step in 0..YAW_STEPS {
-            let psi = step as f64 * std::f64::consts::FRAC_PI_2 / YAW_STEPS as f64;
-            let (mut aa, mut ab, mut bb, mut aw, mut bw, mut ww) =
-                (PRIOR_WEIGHT, 0.0, PRIOR_WEIGHT, 0.0, 0.0, 0.0);
-            aw += PRIOR_WEIGHT * prior;
-            bw += PRIOR_WEIGHT * prior;
-            ww += 2.0 * PRIOR_WEIGHT * prior * prior;
-            for s in samples {
-                let (sin, cos) = (s.azimuth - psi).sin_cos();
-                let (a, b) = (sin.abs(), cos.abs());
+        // The least-squares (w, d) and objective at yaw ψ; `None` when singular.
+        let fit = |psi: f64| -> Option<(f64, f64, f64)> {
+            let (sin_psi, cos_psi) = psi.sin_cos();
+            let (mut aa, mut ab, mut bb) = (PRIOR_WEIGHT, 0.0, PRIOR_WEIGHT);
+            let (mut aw, mut bw) = (PRIOR_WEIGHT * prior, PRIOR_WEIGHT * prior);
+            let mut ww = 2.0 * PRIOR_WEIGHT * prior * prior;
+            for (s, &(sin_phi, cos_phi)) in samples.iter().zip(&trig) {
+                let a = (sin_phi * cos_psi - cos_phi * sin_psi).abs();
+                let b = (cos_phi * cos_psi + sin_phi * sin_psi).abs();
                 aa += a * a;
                 ab += a * b;
                 bb += b * b;
@@ -402,44 +408,63 @@ pub(crate) fn fit_box(frame: &UpFrame, samples: &[ViewSample], max_side: f64) ->
             }
             let det = aa * bb - ab * ab;
             if det <= 1e-12 {
-                continue;
+                return None;
             }
             let w = clamp((aw * bb - bw * ab) / det);
             let d = clamp((bw * aa - aw * ab) / det);
             // The objective expanded (prior included).
             let residual =
                 ww - 2.0 * (w * aw + d * bw) + w * w * aa + 2.0 * w * d * ab + d * d * bb;
-            if residual < best.0 {
-                best = (residual, w, d, psi);
+            Some((residual, w, d))
+        };
+        // Coarse to fine: 10° steps over [0°, 90°), then 2° steps within ±8° of the best
+        // (ties: the first evaluated).
+        let consider = |best: &mut (f64, f64, f64, f64), deg: f64| {
+            let psi = deg.rem_euclid(90.0).to_radians();
+            if let Some((r, w, d)) = fit(psi)
+                && r < best.0
+            {
+                *best = (r, w, d, psi);
             }
+        };
+        let mut best = (f64::INFINITY, prior, prior, 0.0);
+        for step in 0..9 {
+            consider(&mut best, 10.0 * step as f64);
+        }
+        let coarse = best.3.to_degrees().round();
+        for offset in [-8.0, -6.0, -4.0, -2.0, 2.0, 4.0, 6.0, 8.0] {
+            consider(&mut best, coarse + offset);
         }
         (best.1, best.2, best.3)
     } else {
         // One side only: the box faces the mean view direction, square footprint.
-        let (s, c) = samples.iter().fold((0.0, 0.0), |(s, c), v| {
-            (s + v.azimuth.sin(), c + v.azimuth.cos())
-        });
+        let (s, c) = trig[..n]
+            .iter()
+            .fold((0.0, 0.0), |(s, c), &(sin, cos)| (s + sin, c + cos));
         let w = clamp(prior);
         (w, w, s.atan2(c) - std::f64::consts::FRAC_PI_2)
     };
     let yaw = wrap_half_turn(yaw);
 
-    // Centre: each view's surface point pushed back by half the box's extent along the view.
-    let extent_along = |phi: f64| {
-        let (sin, cos) = (phi - yaw).sin_cos();
-        width * cos.abs() + depth * sin.abs()
-    };
-    let c1 = fill(&|s| {
-        (s.front.coords + frame.direction(s.azimuth) * (0.5 * extent_along(s.azimuth)))
-            .dot(&frame.e1)
-    });
-    let c3 = fill(&|s| {
-        (s.front.coords + frame.direction(s.azimuth) * (0.5 * extent_along(s.azimuth)))
-            .dot(&frame.e3)
-    });
-    // Heights: each view's edge rays cut at the near or far side of the fitted footprint.
-    let top = fill(&|s| s.heights(extent_along(s.azimuth)).0);
-    let bottom = fill(&|s| s.heights(extent_along(s.azimuth)).1);
+    // Centre: each view's surface point pushed back by half the box's extent along the view;
+    // heights: each view's edge rays cut at the near or far side of the fitted footprint.
+    let (sin_yaw, cos_yaw) = yaw.sin_cos();
+    let (e1, e3) = (frame.e1.into_inner(), frame.e3.into_inner());
+    let mut c1s = [0.0_f64; MAX_SAMPLES];
+    let mut c3s = [0.0_f64; MAX_SAMPLES];
+    let mut tops = [0.0_f64; MAX_SAMPLES];
+    let mut bottoms = [0.0_f64; MAX_SAMPLES];
+    for (i, (s, &(sin_phi, cos_phi))) in samples.iter().zip(&trig).enumerate() {
+        let sin = sin_phi * cos_yaw - cos_phi * sin_yaw;
+        let cos = cos_phi * cos_yaw + sin_phi * sin_yaw;
+        let extent = width * cos.abs() + depth * sin.abs();
+        let c = s.front.coords + (e1 * cos_phi - e3 * sin_phi) * (0.5 * extent);
+        c1s[i] = c.dot(&e1);
+        c3s[i] = c.dot(&e3);
+        (tops[i], bottoms[i]) = s.heights(extent);
+    }
+    let (c1, c3) = (median(&mut c1s[..n]), median(&mut c3s[..n]));
+    let (top, bottom) = (median(&mut tops[..n]), median(&mut bottoms[..n]));
     let height = clamp(top - bottom);
     let cu = 0.5 * (top + bottom);
     let center = Point3::from(

@@ -175,10 +175,10 @@ impl ObjectTracker {
         let next_id = r.u64()?;
         // The smallest object is 8 + 1 + 4 + 9 + 7·8 + 3·8 + 4 + 4 + 4 bytes.
         let n_objects = r.count_u64(114)?;
-        let mut objects = Vec::with_capacity(n_objects);
+        let mut objects: Vec<Box<TrackedObject>> = Vec::with_capacity(n_objects);
         for _ in 0..n_objects {
             let id = ObjectId(r.u64()?);
-            if id.0 >= next_id || objects.last().is_some_and(|p: &TrackedObject| p.id >= id) {
+            if id.0 >= next_id || objects.last().is_some_and(|p| p.id >= id) {
                 return Err(r.corrupt(format!(
                     "object id {} out of order or not below next_id {next_id}",
                     id.0
@@ -227,7 +227,7 @@ impl ObjectTracker {
             if next_sample >= MAX_SAMPLES {
                 return Err(r.corrupt(format!("next_sample {next_sample}")));
             }
-            objects.push(TrackedObject {
+            objects.push(Box::new(TrackedObject {
                 id,
                 state,
                 evidence,
@@ -238,7 +238,8 @@ impl ObjectTracker {
                 misses_in_view,
                 samples,
                 next_sample,
-            });
+                cell: (0, 0),
+            }));
         }
         if r.pos != bytes.len() {
             return Err(r.corrupt(format!(

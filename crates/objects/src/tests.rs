@@ -231,7 +231,7 @@ fn the_same_chair_keeps_its_id_and_two_chairs_get_two() {
         assert_eq!(dets[1].object, Some(ObjectId(1)), "frame {i}");
     }
     assert_eq!(tracker.len(), 2);
-    let o = &tracker.objects()[0];
+    let o = tracker.objects().next().expect("an object");
     assert_eq!(
         (o.state(), o.views(), o.first_seen(), o.last_seen()),
         (ObjectState::Confirmed, 20, 0, 19)
@@ -278,7 +278,10 @@ fn life_cycle_confirm_lose_and_find_again_and_ids_are_never_reused() {
     for i in 0..2 {
         let mut dets = [sighting(&truth_box(), &pose, chair(), 0.8)];
         run(&mut tracker, i, pose, &mut dets).expect("valid");
-        assert_eq!(tracker.objects()[0].state(), ObjectState::Tentative);
+        assert_eq!(
+            tracker.objects().next().expect("an object").state(),
+            ObjectState::Tentative
+        );
     }
     // Unseen for 3 frames: the tentative object is deleted.
     for i in 2..5 {
@@ -291,12 +294,18 @@ fn life_cycle_confirm_lose_and_find_again_and_ids_are_never_reused() {
         run(&mut tracker, i, pose, &mut dets).expect("valid");
         assert_eq!(dets[0].object, Some(ObjectId(1)));
     }
-    assert_eq!(tracker.objects()[0].state(), ObjectState::Confirmed);
+    assert_eq!(
+        tracker.objects().next().expect("an object").state(),
+        ObjectState::Confirmed
+    );
     // In view and unseen for 5 frames: lost.
     for i in 8..13 {
         run(&mut tracker, i, pose, &mut []).expect("valid");
     }
-    assert_eq!(tracker.objects()[0].state(), ObjectState::Lost);
+    assert_eq!(
+        tracker.objects().next().expect("an object").state(),
+        ObjectState::Lost
+    );
     // Out of view (camera turned away), unseen frames do not count.
     let mut config2 = tracker.config().clone();
     config2.lost_after_frames = 1;
@@ -307,12 +316,18 @@ fn life_cycle_confirm_lose_and_find_again_and_ids_are_never_reused() {
     }
     let away = camera_looking_at(Point3::new(0.5, 0.45, 2.0), Point3::new(0.5, 0.45, 10.0));
     run(&mut fresh, 3, away, &mut []).expect("valid");
-    assert_eq!(fresh.objects()[0].state(), ObjectState::Confirmed);
+    assert_eq!(
+        fresh.objects().next().expect("an object").state(),
+        ObjectState::Confirmed
+    );
     // Found again: confirmed, same id.
     let mut dets = [sighting(&truth_box(), &pose, chair(), 0.8)];
     run(&mut tracker, 13, pose, &mut dets).expect("valid");
     assert_eq!(dets[0].object, Some(ObjectId(1)));
-    assert_eq!(tracker.objects()[0].state(), ObjectState::Confirmed);
+    assert_eq!(
+        tracker.objects().next().expect("an object").state(),
+        ObjectState::Confirmed
+    );
 }
 
 #[test]
@@ -333,8 +348,28 @@ fn capacity_evicts_the_least_recently_seen() {
         run(&mut tracker, i, pose, &mut dets).expect("valid");
         assert!(tracker.len() <= 3);
     }
-    let ids: Vec<u64> = tracker.objects().iter().map(|o| o.id().0).collect();
+    let ids: Vec<u64> = tracker.objects().map(|o| o.id().0).collect();
     assert_eq!(ids, vec![3, 4, 5]);
+
+    // A budget of 16: the 17th object triggers one pass down to 14 (7/8), the oldest going.
+    let mut config = super::tests::config();
+    config.max_objects = Some(16);
+    config.tentative_timeout_frames = 1000;
+    let mut tracker = ObjectTracker::new(config).expect("valid");
+    for i in 0..17u64 {
+        let b = ObjectBox {
+            center: Point3::new(-8.0 + i as f64, 0.45, -1.0),
+            ..truth_box()
+        };
+        let pose = camera_looking_at(
+            Point3::new(b.center.x, 0.45, 2.0),
+            Point3::new(b.center.x, 0.45, -1.0),
+        );
+        let mut dets = [sighting(&b, &pose, chair(), 0.8)];
+        run(&mut tracker, i, pose, &mut dets).expect("valid");
+    }
+    let ids: Vec<u64> = tracker.objects().map(|o| o.id().0).collect();
+    assert_eq!(ids, (3..17).collect::<Vec<_>>());
 }
 
 #[test]
@@ -471,7 +506,8 @@ proptest! {
             let n = ids.len();
             ids.dedup();
             prop_assert_eq!(n, ids.len(), "two detections joined one object in a frame");
-            prop_assert!(tracker.objects().windows(2).all(|w| w[0].id() < w[1].id()));
+            let ids: Vec<_> = tracker.objects().map(|o| o.id()).collect();
+            prop_assert!(ids.windows(2).all(|w| w[0] < w[1]));
         }
     }
 }

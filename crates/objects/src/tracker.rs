@@ -19,7 +19,10 @@ pub const MAX_EXPECTED_RANGE_M: f64 = 8.0;
 pub struct ObjectTracker {
     pub(crate) config: ObjectConfig,
     pub(crate) frame: Option<UpFrame>,
-    pub(crate) objects: Vec<TrackedObject>,
+    /// Boxed, so that deleting or evicting one moves pointers, not ~200-byte objects: tentative
+    /// objects expire every few frames, and each removal shifts the objects behind it.
+    #[allow(clippy::vec_box)]
+    pub(crate) objects: Vec<Box<TrackedObject>>,
     pub(crate) next_id: u64,
     /// Scratch: candidate pairs `(cost, detection, object index)` of the current frame.
     pairs: Vec<(f64, usize, usize)>,
@@ -27,6 +30,46 @@ pub struct ObjectTracker {
     matched: Vec<bool>,
     /// Scratch: per detection, the object it joined.
     joined: Vec<Option<usize>>,
+    /// Horizontal hash grid of the objects' centres: association visits only the cells a
+    /// detection's gate can reach, so its cost does not grow with the number of objects.
+    grid: Grid,
+    /// Scratch: candidate object indices of one detection.
+    candidates: Vec<usize>,
+}
+
+/// Edge of a grid cell, metres.
+const CELL_M: f64 = 4.0;
+
+/// The objects' centres bucketed by horizontal cell (`(⌊x·e1/4 m⌋, ⌊x·e3/4 m⌋)`); only ever
+/// looked up, never iterated, so the hash order cannot reach a result.
+#[derive(Debug, Clone, Default)]
+struct Grid {
+    cells: std::collections::HashMap<(i64, i64), Vec<ObjectId>>,
+    /// The largest half footprint `(w + d)/2` any object has had (never decreases).
+    max_half_extent: f64,
+}
+
+impl Grid {
+    fn key(frame: &UpFrame, p: &Point3<f64>) -> (i64, i64) {
+        let cell = |v: f64| (v / CELL_M).floor() as i64;
+        (cell(p.coords.dot(&frame.e1)), cell(p.coords.dot(&frame.e3)))
+    }
+
+    fn insert(&mut self, key: (i64, i64), id: ObjectId, half_extent: f64) {
+        self.cells.entry(key).or_default().push(id);
+        self.max_half_extent = self.max_half_extent.max(half_extent);
+    }
+
+    fn remove(&mut self, key: (i64, i64), id: ObjectId) {
+        if let Some(ids) = self.cells.get_mut(&key) {
+            if let Some(i) = ids.iter().position(|&x| x == id) {
+                ids.swap_remove(i);
+            }
+            if ids.is_empty() {
+                self.cells.remove(&key);
+            }
+        }
+    }
 }
 
 impl PartialEq for ObjectTracker {
@@ -46,13 +89,14 @@ impl ObjectTracker {
         Ok(Self::from_parts(config, None, Vec::new(), 0))
     }
 
+    #[allow(clippy::vec_box)]
     pub(crate) fn from_parts(
         config: ObjectConfig,
         frame: Option<UpFrame>,
-        objects: Vec<TrackedObject>,
+        objects: Vec<Box<TrackedObject>>,
         next_id: u64,
     ) -> Self {
-        ObjectTracker {
+        let mut tracker = ObjectTracker {
             config,
             frame,
             objects,
@@ -60,7 +104,63 @@ impl ObjectTracker {
             pairs: Vec::new(),
             matched: Vec::new(),
             joined: Vec::new(),
+            grid: Grid::default(),
+            candidates: Vec::new(),
+        };
+        if let Some(frame) = tracker.frame {
+            for o in &mut tracker.objects {
+                o.cell = Grid::key(&frame, &o.bbox.center);
+                let half = 0.5 * (o.bbox.size[0] + o.bbox.size[2]);
+                tracker.grid.insert(o.cell, o.id, half);
+            }
         }
+        tracker
+    }
+
+    /// Moves object `i` to the cell of its (new) centre.
+    fn regrid(&mut self, frame: &UpFrame, i: usize) {
+        let o = &mut self.objects[i];
+        let key = Grid::key(frame, &o.bbox.center);
+        let half = 0.5 * (o.bbox.size[0] + o.bbox.size[2]);
+        if key != o.cell {
+            self.grid.remove(o.cell, o.id);
+            o.cell = key;
+            self.grid.insert(key, o.id, half);
+        } else {
+            self.grid.max_half_extent = self.grid.max_half_extent.max(half);
+        }
+    }
+
+    /// Fills `self.candidates` with the indices of every object whose centre may lie within
+    /// `reach` (horizontally) of `p`, in index order.
+    fn candidates_near(&mut self, frame: &UpFrame, p: &Point3<f64>, reach: f64) {
+        self.candidates.clear();
+        let (x, z) = (p.coords.dot(&frame.e1), p.coords.dot(&frame.e3));
+        let cell = |v: f64| (v / CELL_M).floor() as i64;
+        let (x0, x1, z0, z1) = (
+            cell(x - reach),
+            cell(x + reach),
+            cell(z - reach),
+            cell(z + reach),
+        );
+        let cells = (x1 - x0 + 1).saturating_mul(z1 - z0 + 1);
+        if cells as usize > self.objects.len() || !reach.is_finite() {
+            self.candidates.extend(0..self.objects.len());
+            return;
+        }
+        for kx in x0..=x1 {
+            for kz in z0..=z1 {
+                let Some(ids) = self.grid.cells.get(&(kx, kz)) else {
+                    continue;
+                };
+                for id in ids {
+                    if let Ok(i) = self.objects.binary_search_by_key(id, |o| o.id) {
+                        self.candidates.push(i);
+                    }
+                }
+            }
+        }
+        self.candidates.sort_unstable();
     }
 
     /// The configuration.
@@ -68,9 +168,9 @@ impl ObjectTracker {
         &self.config
     }
 
-    /// Every object alive (tentative, confirmed and lost), in creation order.
-    pub fn objects(&self) -> &[TrackedObject] {
-        &self.objects
+    /// Every object alive (tentative, confirmed and lost), in creation (id) order.
+    pub fn objects(&self) -> impl ExactSizeIterator<Item = &TrackedObject> + '_ {
+        self.objects.iter().map(|o| &**o)
     }
 
     /// The object with id `id`, if it is still kept.
@@ -78,7 +178,7 @@ impl ObjectTracker {
         self.objects
             .binary_search_by_key(&id, |o| o.id)
             .ok()
-            .map(|i| &self.objects[i])
+            .map(|i| &*self.objects[i])
     }
 
     /// The gravity frame of the boxes (`None` before the first frame).
@@ -166,21 +266,35 @@ impl ObjectTracker {
                 .horizontal(&(g.loc - camera))
                 .try_normalize(1e-9)
                 .unwrap_or_default();
-            for (oi, o) in self.objects.iter().enumerate() {
+            let phi = frame.azimuth(&vh);
+            // The gate radius is `gate_distance · min(maxScale(l_d), maxScale(l_o))`, so no
+            // object's centre beyond this reach of `loc` can pass it: the detection's own gate
+            // radius plus the largest half footprint.
+            let det_scale = self.max_scale(d.label);
+            let reach = self.config.gate_distance * det_scale + self.grid.max_half_extent;
+            self.candidates_near(frame, &g.loc, reach);
+            for &oi in &self.candidates {
+                let o = &self.objects[oi];
+                let b = &o.bbox;
+                let scale = det_scale.min(self.max_scale(o.label().0));
+                let gate = self.config.gate_distance * scale;
+                // Cheap bound first: the implied centre is at most (w + d)/2 from `loc`.
+                let dh_loc = frame.horizontal(&(g.loc - b.center)).norm();
+                if dh_loc - 0.5 * (b.size[0] + b.size[2]) > gate {
+                    continue;
+                }
                 let (e_l, _) = o.label_and_other(d.label);
                 let (top, e_top) = o.label();
                 if top != d.label && e_l < self.config.label_share * e_top {
                     continue;
                 }
-                let b = &o.bbox;
                 // The detection's implied centre: its surface point pushed back by half the
                 // object's extent along the view.
-                let phi = frame.azimuth(&vh);
                 let (sin, cos) = (phi - b.yaw).sin_cos();
                 let along = b.size[0] * cos.abs() + b.size[2] * sin.abs();
                 let implied = g.loc + vh * (0.5 * along);
                 let dh = frame.horizontal(&(implied - b.center)).norm();
-                let distance = dh / self.max_scale(o.label().0);
+                let distance = dh / scale;
                 if distance > self.config.gate_distance {
                     continue;
                 }
@@ -235,9 +349,14 @@ impl ObjectTracker {
                 misses_in_view: 0,
                 samples: Vec::with_capacity(crate::object::MAX_SAMPLES),
                 next_sample: 0,
+                cell: (0, 0),
             };
             self.next_id += 1;
-            self.objects.push(object);
+            let mut object = object;
+            object.cell = Grid::key(frame, &object.bbox.center);
+            let half = 0.5 * (object.bbox.size[0] + object.bbox.size[2]);
+            self.grid.insert(object.cell, object.id, half);
+            self.objects.push(Box::new(object));
             self.matched.push(true);
             self.joined[di] = Some(self.objects.len() - 1);
         }
@@ -267,6 +386,7 @@ impl ObjectTracker {
                 o.state = ObjectState::Confirmed;
             }
             d.object = Some(o.id);
+            self.regrid(frame, oi);
         }
         let inverse = view.world_from_virtual.inverse();
         let k = view.intrinsics;
@@ -275,7 +395,15 @@ impl ObjectTracker {
             self.config.lost_after_frames,
             self.config.tentative_timeout_frames,
         );
-        for (oi, o) in self.objects.iter_mut().enumerate() {
+        // Only objects within the farthest point of the view frustum at MAX_EXPECTED_RANGE_M
+        // can be in view.
+        let corner = |c: f64, size: f64, f: f64| c.max(size - c) / f;
+        let reach = MAX_EXPECTED_RANGE_M
+            * (1.0 + corner(k.cx, w, k.fx).powi(2) + corner(k.cy, h, k.fy).powi(2)).sqrt();
+        let camera = Point3::from(view.world_from_virtual.translation.vector);
+        self.candidates_near(frame, &camera, reach);
+        for &oi in &self.candidates {
+            let o = &mut self.objects[oi];
             if self.matched.get(oi).copied().unwrap_or(false) {
                 continue;
             }
@@ -295,10 +423,14 @@ impl ObjectTracker {
             }
         }
         // Tentative objects unseen for too long are deleted; their ids are never reused.
-        self.objects.retain(|o| {
-            o.state != ObjectState::Tentative
-                || frame_index.saturating_sub(o.last_seen) < u64::from(timeout)
-        });
+        let expired = |o: &TrackedObject| {
+            o.state == ObjectState::Tentative
+                && frame_index.saturating_sub(o.last_seen) >= u64::from(timeout)
+        };
+        for o in self.objects.iter().filter(|o| expired(o)) {
+            self.grid.remove(o.cell, o.id);
+        }
+        self.objects.retain(|o| !expired(o));
     }
 
     fn index_of(&self, id: ObjectId) -> Option<usize> {
@@ -318,7 +450,10 @@ impl ObjectTracker {
             let reach = self.config.merge_distance * self.max_scale(label);
             let a = self.objects[i].bbox;
             let seen_now = |other: ObjectId| detections.iter().any(|d| d.object == Some(other));
-            let partner = self.objects.iter().position(|o| {
+            // The first (oldest) object that qualifies, among those the grid puts in reach.
+            self.candidates_near(frame, &a.center, reach);
+            let partner = self.candidates.iter().copied().find(|&j| {
+                let o = &self.objects[j];
                 let b = &o.bbox;
                 o.id != id
                     && o.label().0 == label
@@ -333,6 +468,7 @@ impl ObjectTracker {
                 (i, j)
             };
             let removed = self.objects.remove(gone);
+            self.grid.remove(removed.cell, removed.id);
             let keep = if gone < keep { keep - 1 } else { keep };
             let max_side = 2.0 * self.max_scale(label);
             let confirm = u64::from(self.config.confirm_hits);
@@ -354,6 +490,7 @@ impl ObjectTracker {
                 survivor.state = ObjectState::Confirmed;
             }
             let survivor_id = survivor.id;
+            self.regrid(frame, keep);
             for d in detections.iter_mut() {
                 if d.object == Some(removed.id) {
                     d.object = Some(survivor_id);
@@ -384,21 +521,30 @@ impl ObjectTracker {
         let Some(max) = self.config.max_objects else {
             return;
         };
-        while self.objects.len() > max {
-            let rank = |o: &TrackedObject| {
-                let class = match o.state {
-                    ObjectState::Lost => 0u8,
-                    ObjectState::Tentative => 1,
-                    ObjectState::Confirmed => 2,
-                };
-                (class, o.last_seen, o.id)
-            };
-            let Some(victim) = (0..self.objects.len()).min_by_key(|&i| rank(&self.objects[i]))
-            else {
-                return;
-            };
-            self.objects.remove(victim);
+        if self.objects.len() <= max {
+            return;
         }
+        // Past the budget, evict down to 7/8 of it in one pass (a low-water mark), so that a
+        // stream of new objects pays one O(n) pass per max/8 of them, not one per object.
+        let keep = max - max / 8;
+        let rank = |o: &TrackedObject| {
+            let class = match o.state {
+                ObjectState::Lost => 0u8,
+                ObjectState::Tentative => 1,
+                ObjectState::Confirmed => 2,
+            };
+            (class, o.last_seen, o.id)
+        };
+        let mut ranked: Vec<(u8, u64, ObjectId)> = self.objects.iter().map(|o| rank(o)).collect();
+        let victims = ranked.len() - keep;
+        ranked.select_nth_unstable(victims - 1);
+        ranked.truncate(victims);
+        ranked.sort_unstable_by_key(|&(_, _, id)| id);
+        let gone = |id: ObjectId| ranked.binary_search_by_key(&id, |&(_, _, id)| id).is_ok();
+        for o in self.objects.iter().filter(|o| gone(o.id)) {
+            self.grid.remove(o.cell, o.id);
+        }
+        self.objects.retain(|o| !gone(o.id));
     }
 }
 
