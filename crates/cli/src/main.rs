@@ -32,6 +32,8 @@ Examples:
   ardet import realdata ../shared/realdata --out real --points 300
                                                  real SUN RGB-D / ScanNet frames as sessions (depth, COCO GT)
   ardet study sizes --from real                  metric size from those frames' boxes vs the truth
+  ardet objects --session data/room_00 --out objs   persistent 3D objects, overlay and top-down plot
+  ardet soak --minutes 60 --budget 4096          one hour at 30 fps: memory and cost stay flat
 
 Run `ardet <command> --help` for each command's options.";
 
@@ -130,6 +132,19 @@ enum Command {
     /// gravity estimator; all points, sampled points, depth map) against the objects' true
     /// size, per data set, with a log-log scatter plot. DIR comes from `ardet import`.
     Study(commands::study::Args),
+    /// Persistent 3D objects of one session: ids, states, gravity-aligned boxes.
+    ///
+    /// `ardet objects --session S [--detector sim|onnx:M|recorded] [--json] [--out D]` runs
+    /// the paper's pipeline and the object stage over S and lists every object (id, label,
+    /// state, box centre/size/yaw in the world, views) beside the true 3D box it matches;
+    /// --out adds objects.json, an overlay of the projected boxes and a top-down plot.
+    Objects(commands::objects::Args),
+    /// An hour of generated detections through the map and the object stage.
+    ///
+    /// `ardet soak --minutes 60 [--budget N] [--json]`: 30 fps, 10 detections a frame, a
+    /// corridor of new furniture; prints per minute the superpoints, objects, resident
+    /// memory and per-frame cost, to show they stay flat once the budget is reached.
+    Soak(commands::soak::Args),
 }
 
 /// Prints an error as its chain of causes, without a backtrace, and exits 1.
@@ -171,6 +186,8 @@ fn run(cli: Cli) -> anyhow::Result<()> {
         Command::Merge(args) => commands::merge::run(&args),
         Command::Import(args) => commands::import::run(&args),
         Command::Study(args) => commands::study::run(&args),
+        Command::Objects(args) => commands::objects::run(&args),
+        Command::Soak(args) => commands::soak::run(&args),
     }
 }
 

@@ -12,9 +12,11 @@ use ardet_session::Session;
 
 use crate::data::DataSpec;
 use crate::listing::{DetectionListing, detection_listing};
+use crate::objects::summarise;
 use crate::run::{Partial, RunResults, Shard};
 use crate::scoring::score_rows;
 use crate::seeds::{SeedSummary, summarise_seeds};
+use crate::setup::AblationSetup;
 use crate::tide::tide_breakdown;
 
 /// What `ardet ablation` is asked to do.
@@ -62,7 +64,10 @@ pub fn run_ablation(options: &AblationOptions, out: &Path) -> Result<AblationOut
             "--list-detections and --tide need the sessions of one whole run: not with --shard or --seeds"
         );
     }
-    let setup = options.data.setup()?;
+    let setup = AblationSetup {
+        objects: true,
+        ..options.data.setup()?
+    };
     if options.progress {
         eprintln!(
             "ardet ablation: {} ({} rows)",
@@ -181,10 +186,23 @@ pub fn write_ablation_report(partial: &Partial, out: &Path) -> Result<AblationOu
             .iter()
             .find(|r| r.spec.modules == Modules::ALL)
             .map_or_else(|| "ALL".to_owned(), |r| r.spec.name.clone());
-        let report = Report::new(report_rows.clone())?.with_histogram_row(histogram_row);
+        let mut report = Report::new(report_rows.clone())?.with_histogram_row(histogram_row);
+        let mut objects_table = None;
+        if let Some(objects) = &results.objects {
+            let all_ap = report_rows
+                .iter()
+                .find(|r| r.name == "ALL")
+                .map_or(-1.0, |r| r.summary.ap);
+            let summary = summarise(objects, &results.gt_upright, all_ap)?;
+            objects_table = Some(summary.table(objects.len()));
+            report = report.with_objects(serde_json::to_value(&summary)?);
+        }
         let files = report.write(&dir)?;
         if partial.runs.len() == 1 {
             outcome.stdout.push_str(&format!("{}\n", report.tables()));
+            if let Some(table) = objects_table {
+                outcome.stdout.push_str(&format!("{table}\n"));
+            }
         }
         outcome.wrote.extend(
             [

@@ -160,6 +160,7 @@ impl DataSpec {
                 ..ScaleFilterConfig::default()
             },
             estimators: self.size_estimators.clone(),
+            objects: false,
         })
     }
 

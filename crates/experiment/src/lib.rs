@@ -17,6 +17,11 @@
 //!   shared by whole runs and merges, so sharded + merged = unsharded byte for byte;
 //! - [`seeds`]: the spread over independent seeds (mean, 95 % interval, consistent gains);
 //! - [`tide`], [`listing`]: the `--tide` and `--list-detections` breakdowns;
+//! - [`objects`]: the object stage after `ALL` (persistent 3D objects) and its evaluation;
+//! - [`object_report`]: `ardet objects` (one session's objects beside the true boxes, the
+//!   overlay of projected 3D boxes and the top-down plot);
+//! - [`soak`]: an hour of generated detections through the map and the object stage
+//!   (`ardet soak`: superpoints, objects, memory and per-frame cost per minute);
 //! - [`output`]: output folders that appear whole or not at all;
 //! - [`photos`]: the detector on still photos with an optional gravity (`ardet detect`);
 //! - [`replay`]: a JSON-lines stream of detections through the size test and the map, every
@@ -47,6 +52,8 @@ pub mod ablation;
 pub mod data;
 pub mod detection_pass;
 pub mod listing;
+pub mod object_report;
+pub mod objects;
 pub mod output;
 pub mod photos;
 pub mod replay;
@@ -55,6 +62,7 @@ pub mod run;
 pub mod scoring;
 pub mod seeds;
 pub mod setup;
+pub mod soak;
 pub mod sweep;
 pub mod tide;
 

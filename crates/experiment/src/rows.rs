@@ -98,6 +98,17 @@ pub fn run_rows_from(
     first: usize,
     progress: bool,
 ) -> Result<Vec<RowResult>> {
+    Ok(run_rows_cached(setup, sessions, first, progress)?.0)
+}
+
+/// [`run_rows_from`], also returning the detection pass: `cached[2·s + v]` holds session
+/// `s`'s detections in view `v` (0 original, 1 upright; empty where no row needs the view).
+pub fn run_rows_cached(
+    setup: &AblationSetup,
+    sessions: &[Session],
+    first: usize,
+    progress: bool,
+) -> Result<(Vec<RowResult>, Vec<RecordedDetections>)> {
     let specs = setup.row_specs();
     let jobs: Vec<(usize, usize)> = (0..specs.len())
         .flat_map(|r| (0..sessions.len()).map(move |s| (r, s)))
@@ -188,5 +199,5 @@ pub fn run_rows_from(
             }
         }
     }
-    Ok(rows)
+    Ok((rows, cached))
 }

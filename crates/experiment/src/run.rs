@@ -15,7 +15,8 @@
 //! "end": i1, "frames": n, "rows": [{"name", "orientation", "scale_filter", "semantic_map",
 //! "estimator", "detections": [[image_id, category_id, x, y, w, h, score], …],
 //! "factors": [[p_scale, p_map], …], "details": [[session, frame, p_l, w|null, h|null,
-//! n|null], …]}], "gt_original": COCO, "gt_upright": COCO}]}`. `config` is every option
+//! n|null], …]}], "gt_original": COCO, "gt_upright": COCO, "objects": [SessionObjects, …]
+//! (only when the run had the object stage)}]}`. `config` is every option
 //! that decides the results (a merge refuses shards of different runs); numbers are written
 //! at full precision and read back to the same bits.
 
@@ -27,9 +28,11 @@ use ardet_core::View;
 use ardet_eval::{CocoDetection, CocoInstances};
 use ardet_scale::SizeEstimator;
 use ardet_session::Session;
+use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
-use crate::rows::{DetectionDetail, RowResult, run_rows_from};
+use crate::objects::{SessionObjects, session_objects};
+use crate::rows::{DetectionDetail, RowResult, run_rows_cached};
 use crate::scoring::coco_ground_truth_from;
 use crate::setup::{AblationSetup, RowSpec};
 
@@ -98,6 +101,9 @@ pub struct RunResults {
     pub gt_original: CocoInstances,
     /// Ground truth of the upright view (global image ids).
     pub gt_upright: CocoInstances,
+    /// The object stage after `ALL`, one entry per session, when the setup asks for it
+    /// ([`AblationSetup::objects`]) and `ALL` is among the rows.
+    pub objects: Option<Vec<SessionObjects>>,
 }
 
 impl RunResults {
@@ -109,13 +115,25 @@ impl RunResults {
         first: usize,
         progress: bool,
     ) -> Result<RunResults> {
+        let (rows, cached) = run_rows_cached(setup, sessions, first, progress)?;
+        let objects = if setup.objects && setup.rows.contains(&Modules::ALL) {
+            let per_session: Vec<SessionObjects> = sessions
+                .par_iter()
+                .enumerate()
+                .map(|(s, session)| session_objects(setup, session, first + s, &cached[2 * s + 1]))
+                .collect::<Result<_>>()?;
+            Some(per_session)
+        } else {
+            None
+        };
         Ok(RunResults {
             first,
             end: first + sessions.len(),
             frames: sessions.iter().map(|s| s.frames.len()).sum(),
-            rows: run_rows_from(setup, sessions, first, progress)?,
+            rows,
             gt_original: coco_ground_truth_from(sessions, first, View::Original)?,
             gt_upright: coco_ground_truth_from(sessions, first, View::Upright)?,
+            objects,
         })
     }
 
@@ -159,6 +177,14 @@ impl RunResults {
             }
             append_gt(&mut merged.gt_original, part.gt_original);
             append_gt(&mut merged.gt_upright, part.gt_upright);
+            merged.objects = match (merged.objects.take(), part.objects) {
+                (Some(mut a), Some(b)) => {
+                    a.extend(b);
+                    Some(a)
+                }
+                (None, None) => None,
+                _ => bail!("shards differ in whether they ran the object stage"),
+            };
         }
         Ok(merged)
     }
@@ -209,6 +235,8 @@ struct RunFile {
     rows: Vec<RowFile>,
     gt_original: serde_json::Value,
     gt_upright: serde_json::Value,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    objects: Option<Vec<SessionObjects>>,
 }
 
 #[derive(Serialize, Deserialize)]
@@ -397,6 +425,7 @@ fn run_file(key: f64, r: &RunResults) -> RunFile {
             .collect(),
         gt_original: coco_value(&r.gt_original),
         gt_upright: coco_value(&r.gt_upright),
+        objects: r.objects.clone(),
     }
 }
 
@@ -473,6 +502,7 @@ fn read_run(r: RunFile) -> Result<RunResults> {
         rows,
         gt_original: gt(r.gt_original, "gt_original")?,
         gt_upright: gt(r.gt_upright, "gt_upright")?,
+        objects: r.objects,
     })
 }
 

@@ -37,6 +37,9 @@ pub struct AblationSetup {
     /// once per estimator; with more than one, their names gain ` [estimator]`. (The map
     /// reads `loc`, not the size, so rows without SF do not depend on the estimator.)
     pub estimators: Vec<SizeEstimator>,
+    /// Also run the object stage after `ALL` and evaluate it (spec §7.6): `ardet ablation`
+    /// does; sweeps do not.
+    pub objects: bool,
 }
 
 impl AblationSetup {
@@ -49,6 +52,7 @@ impl AblationSetup {
             min_score: 0.0,
             scale_filter: ScaleFilterConfig::default(),
             estimators: vec![SizeEstimator::Paper],
+            objects: false,
         }
     }
 

@@ -48,6 +48,30 @@ pub fn draw_rect(
     }
 }
 
+/// Draws a straight line from `(x0, y0)` to `(x1, y1)` (pixel coordinates, clipped to the
+/// image), `thickness` pixels wide (a square brush), by stepping along the longer axis.
+pub fn draw_line(img: &mut RgbImage, a: [f64; 2], b: [f64; 2], thickness: i64, c: [u8; 3]) {
+    let finite = a.iter().chain(&b).all(|v| v.is_finite() && v.abs() < 1e5);
+    if !finite {
+        return;
+    }
+    let (dx, dy) = (b[0] - a[0], b[1] - a[1]);
+    let steps = dx.abs().max(dy.abs()).ceil().max(1.0) as i64;
+    let r = thickness / 2;
+    for i in 0..=steps {
+        let t = i as f64 / steps as f64;
+        let (x, y) = (
+            (a[0] + t * dx).floor() as i64,
+            (a[1] + t * dy).floor() as i64,
+        );
+        for oy in -r..thickness - r {
+            for ox in -r..thickness - r {
+                put(img, x + ox, y + oy, c);
+            }
+        }
+    }
+}
+
 /// 5x7 glyphs (rows, bit 4 = leftmost) for A–Z and 0–9.
 const LETTERS: [[u8; 7]; 26] = [
     [0x0E, 0x11, 0x11, 0x1F, 0x11, 0x11, 0x11],

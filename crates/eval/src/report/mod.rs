@@ -112,6 +112,7 @@ pub struct Report {
     rows: Vec<ReportRow>,
     paper: Vec<PaperRow>,
     histogram_row: Option<String>,
+    objects: Option<serde_json::Value>,
 }
 
 const TABLE1_KEYS: [&str; 6] = ["AP", "AP50", "AP75", "APs", "APm", "APl"];
@@ -156,6 +157,7 @@ impl Report {
             rows,
             paper: PAPER_ROWS.to_vec(),
             histogram_row: None,
+            objects: None,
         })
     }
 
@@ -169,6 +171,13 @@ impl Report {
     /// has samples.
     pub fn with_histogram_row(mut self, name: impl Into<String>) -> Self {
         self.histogram_row = Some(name.into());
+        self
+    }
+
+    /// Adds the object stage's evaluation as the `"objects"` key of `results.json` (absent
+    /// when the run had no object stage, so a report without one is unchanged byte for byte).
+    pub fn with_objects(mut self, objects: serde_json::Value) -> Self {
+        self.objects = Some(objects);
         self
     }
 
@@ -338,6 +347,8 @@ impl Report {
             rows: Vec<Row<'a>>,
             paper_percent: &'a [PaperRow],
             histogram_row: Option<&'a str>,
+            #[serde(skip_serializing_if = "Option::is_none")]
+            objects: Option<&'a serde_json::Value>,
         }
         let hist = |samples: &[FactorSample], f: fn(&FactorSample) -> f64| {
             let (tp, fp, n_tp, n_fp) = Self::histogram(samples, f);
@@ -364,6 +375,7 @@ impl Report {
                 .collect(),
             paper_percent: &self.paper,
             histogram_row: self.histogram_source().map(|r| r.name.as_str()),
+            objects: self.objects.as_ref(),
         };
         serde_json::to_string_pretty(&doc).unwrap_or_default()
     }
