@@ -17,9 +17,9 @@
 
 use ardet_core::nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion, Vector3};
 use ardet_core::{
-    ArFrame, BBox, Category, Detection, Factors, Fuser, Geometry, Gravity, Intrinsics, MapContext,
-    MapObservation, Orientation, ScaleAssessment, ScaleContext, ScaleFilter, SemanticMap,
-    UprightView,
+    ArFrame, BBox, Category, Detection, Factors, FusedDetection, Fuser, Geometry, Gravity,
+    Intrinsics, MapContext, MapObservation, ObjectContext, ObjectStage, Orientation,
+    ScaleAssessment, ScaleContext, ScaleFilter, SemanticMap, UprightView,
 };
 
 /// A broken call protocol: which check, on which case, and what was wrong.
@@ -341,6 +341,124 @@ pub fn check_semantic_map<M: SemanticMap>(make: impl Fn() -> M) -> Result<(), Vi
     Ok(())
 }
 
+/// Object stage: over 40 frames of a camera circling two objects (chairs, now and then
+/// called a couch, and a detection without geometry), on every pose of the battery, the stage
+/// keeps the number and order of the detections, changes nothing but `object` and `p`, keeps
+/// `p ∈ [0, 1]`, gives one detection of a frame at most one object id per object, and two
+/// fresh stages give the same ids.
+pub fn check_object_stage<B: ObjectStage>(make: impl Fn() -> B) -> Result<(), Violation> {
+    const CHECK: &str = "object stage";
+    let label = |name| Category::from_name(name).unwrap_or_else(|_| unreachable_category());
+    let (chair, couch, cup) = (label("chair"), label("couch"), label("cup"));
+    let objects = [Point3::new(0.0, 0.0, 0.0), Point3::new(1.5, 0.0, 0.5)];
+    let k = intrinsics();
+    let run = |base: &Isometry3<f64>, case: &str| -> Result<Vec<Vec<Option<u64>>>, Violation> {
+        let mut stage = make();
+        let mut ids = Vec::new();
+        for i in 0..40u64 {
+            let angle = i as f64 * 0.15;
+            let eye = Point3::new(3.0 * angle.sin(), -1.4, -3.0 * angle.cos());
+            let pose = Isometry3::from_parts(
+                Translation3::from(base.translation.vector + eye.coords),
+                base.rotation,
+            );
+            let frame = ArFrame::new(k, pose, gravity()).with_index(i);
+            let view = UprightView::identity(&frame);
+            let mut dets: Vec<FusedDetection> = objects
+                .iter()
+                .enumerate()
+                .map(|(j, o)| {
+                    let loc = o + base.translation.vector;
+                    let p = 0.3 + 0.1 * ((i + j as u64) % 6) as f64;
+                    FusedDetection {
+                        bbox: BBox {
+                            x0: 100.0 + 200.0 * j as f64,
+                            y0: 150.0,
+                            x1: 220.0 + 200.0 * j as f64,
+                            y1: 330.0,
+                        },
+                        label: if (i + j as u64) % 5 == 0 {
+                            couch
+                        } else {
+                            chair
+                        },
+                        p,
+                        p_l: p,
+                        p_scale: 1.0,
+                        p_map: 1.0,
+                        geometry: Some(Geometry {
+                            loc,
+                            distance_m: (loc - pose.translation.vector).coords.norm(),
+                            size_m: [0.5, 0.9],
+                            n_points: 12,
+                        }),
+                        object: None,
+                    }
+                })
+                .chain(std::iter::once(FusedDetection {
+                    bbox: BBox {
+                        x0: 0.0,
+                        y0: 0.0,
+                        x1: 20.0,
+                        y1: 20.0,
+                    },
+                    label: cup,
+                    p: 0.5,
+                    p_l: 0.5,
+                    p_scale: 1.0,
+                    p_map: 1.0,
+                    geometry: None,
+                    object: None,
+                }))
+                .collect();
+            let before = dets.clone();
+            let case = format!("{case}, frame {i}");
+            stage
+                .associate(&ObjectContext::new(&frame, &view), &mut dets)
+                .map_err(|e| violation(CHECK, &case, format!("failed: {e}")))?;
+            if dets.len() != before.len() {
+                return Err(violation(CHECK, &case, "changed the number of detections"));
+            }
+            for (a, b) in before.iter().zip(&dets) {
+                if !(0.0..=1.0).contains(&b.p) {
+                    return Err(violation(CHECK, &case, format!("p {} outside [0, 1]", b.p)));
+                }
+                let untouched = FusedDetection {
+                    object: None,
+                    p: a.p,
+                    ..*b
+                };
+                if untouched != *a {
+                    return Err(violation(
+                        CHECK,
+                        &case,
+                        "changed a field other than object and p",
+                    ));
+                }
+            }
+            let frame_ids: Vec<Option<u64>> = dets.iter().map(|d| d.object.map(|o| o.0)).collect();
+            let mut seen: Vec<u64> = frame_ids.iter().flatten().copied().collect();
+            seen.sort_unstable();
+            if seen.windows(2).any(|w| w[0] == w[1]) {
+                return Err(violation(CHECK, &case, "one object id on two detections"));
+            }
+            ids.push(frame_ids);
+        }
+        Ok(ids)
+    };
+    for (case, pose) in poses() {
+        let first = run(&pose, case)?;
+        if run(&pose, case)? != first {
+            return Err(violation(
+                CHECK,
+                case,
+                "two fresh stages disagree: not deterministic",
+            ));
+        }
+    }
+    Ok(())
+}
+
 /// Fuser: on a grid of factors in `[0, 1]³`, the final probability is finite and in `[0, 1]`.
 pub fn check_fuser<F: Fuser>(fuser: &F) -> Result<(), Violation> {
     const CHECK: &str = "fuser";
@@ -402,6 +520,14 @@ mod tests {
         check_fuser(&WeightedFuser::new(0.5, 2.0).unwrap()).unwrap();
         check_fuser(&MapBoostFuser::new(0.5).unwrap()).unwrap();
         check_fuser(&()).unwrap();
+        let objects = || {
+            ardet_objects::ObjectTracker::new(ardet_objects::ObjectConfig::with_scales(
+                ScaleDb::shipped().table().clone(),
+            ))
+            .unwrap()
+        };
+        check_object_stage(objects).unwrap();
+        check_object_stage(|| ()).unwrap();
     }
 
     /// Claims to rotate the image but returns the original camera: caught by the geometry.
@@ -452,8 +578,23 @@ mod tests {
         }
     }
 
+    /// Re-scores beyond 1.
+    struct Inflates;
+    impl ObjectStage for Inflates {
+        fn associate(
+            &mut self,
+            _: &ObjectContext<'_, '_>,
+            d: &mut [FusedDetection],
+        ) -> ardet_core::Result<()> {
+            d.iter_mut().for_each(|d| d.p *= 3.0);
+            Ok(())
+        }
+    }
+
     #[test]
     fn broken_stages_are_caught_with_the_case() {
+        let e = check_object_stage(|| Inflates).unwrap_err();
+        assert!(e.what.contains("outside [0, 1]"), "{e}");
         let e = check_orientation(|| LyingOrientation).unwrap_err();
         assert_eq!(e.check, "orientation");
         let e = check_scale_filter(|| DropsOne).unwrap_err();
