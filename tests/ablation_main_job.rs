@@ -1,6 +1,7 @@
 //! The main job end to end: `ardet ablation` on small synthetic sessions prints both tables
-//! with every row, writes the results, the plots and the per-row COCO files, and writes the
-//! same bytes with 1 and 2 threads (spec §6: deterministic whatever the thread count).
+//! with every row and the objects table, writes the results (with the `"objects"` key), the
+//! plots and the per-row COCO files, and writes the same bytes with 1 and 2 threads (spec §6:
+//! deterministic whatever the thread count).
 
 use std::path::Path;
 use std::process::Command;
@@ -83,6 +84,27 @@ fn ablation_prints_both_tables_and_writes_identical_bytes_with_one_and_two_threa
     assert_eq!(a.keys().collect::<Vec<_>>(), b.keys().collect::<Vec<_>>());
     for (name, bytes) in &a {
         assert!(bytes == &b[name], "{name} differs between 1 and 2 threads");
+    }
+    // Issue 11: the objects table after Tables 1 and 2, and its numbers in results.json.
+    assert!(
+        tables.contains("Objects: the object stage after ALL") && tables.contains("ALL+OBJ"),
+        "{tables}"
+    );
+    let results: serde_json::Value =
+        serde_json::from_slice(&a["results.json"]).expect("results.json parses");
+    let objects = &results["objects"];
+    for key in [
+        "ap25",
+        "ap50",
+        "precision",
+        "recall",
+        "id_switches",
+        "fragmentations",
+        "mota",
+        "idf1",
+        "hota",
+    ] {
+        assert!(objects[key].is_number(), "objects.{key} missing: {objects}");
     }
 }
 
@@ -184,6 +206,10 @@ fn the_default_output_is_byte_identical_to_before_the_size_estimators() {
         let bytes = written
             .get(name)
             .unwrap_or_else(|| panic!("{name} not written"));
-        assert_eq!(fnv1a(bytes), digest, "{name} changed");
+        // Issue 11 added the `"objects"` key at the end of results.json; without it the file
+        // is the old one, byte for byte.
+        let (bytes, objects) = ardet_tests::split_objects_key(bytes);
+        assert_eq!(fnv1a(&bytes), digest, "{name} changed");
+        assert_eq!(objects.is_empty(), name != "results.json", "{name}");
     }
 }

@@ -5,8 +5,9 @@
 //!   tests`) are not part of the library's module graph;
 //! - the crate dependency rules: the session format depends on no generator, harness or CLI;
 //!   the generator on no harness or CLI; nothing but the CLI crate depends on the CLI crate;
-//!   the C ABI on the pipeline only (no harness, generator, session format or CLI);
-//! - the CLI is thin: `crates/cli` holds at most 1,200 lines of Rust.
+//!   the C ABI on the pipeline only (no harness, generator, session format or CLI); the
+//!   object stage on the core alone;
+//! - the CLI is thin: `crates/cli` holds at most 1,350 lines of Rust (12 subcommands).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -14,12 +15,13 @@ use std::path::{Path, PathBuf};
 use ardet_tests::WORKSPACE;
 
 /// The crates with their source folders.
-const CRATES: [&str; 14] = [
+const CRATES: [&str; 15] = [
     "crates/core",
     "crates/orient",
     "crates/scale",
     "crates/map",
     "crates/fuse",
+    "crates/objects",
     "crates/detect",
     "crates/eval",
     "crates/session",
@@ -208,8 +210,21 @@ fn dependencies(krate: &str) -> BTreeSet<String> {
 
 #[test]
 fn crate_dependencies_point_one_way() {
-    let forbidden: [(&str, &[&str]); 7] = [
+    let forbidden: [(&str, &[&str]); 8] = [
         ("crates/core", &["ardet-"]),
+        // A stage crate depends on the core alone, never on a sibling stage.
+        (
+            "crates/objects",
+            &[
+                "ardet-orient",
+                "ardet-scale",
+                "ardet-map",
+                "ardet-fuse",
+                "ardet-detect",
+                "ardet-eval",
+                "ardet-session",
+            ],
+        ),
         (
             "crates/session",
             &[
@@ -268,8 +283,10 @@ fn the_cli_is_thin() {
                 .count()
         })
         .sum();
+    // About 110 lines per subcommand (12 of them): clap arguments with their help, one call
+    // into a library, printing.
     assert!(
-        lines <= 1200,
+        lines <= 1350,
         "crates/cli holds {lines} lines of Rust: move logic into the libraries"
     );
 }

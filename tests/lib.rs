@@ -173,3 +173,44 @@ pub mod cli {
         shared("assets", "the asset library")
     }
 }
+
+/// Marks the start of the objects table in `ardet ablation`'s output (issue 11).
+pub const OBJECTS_TABLE_START: &str = "Objects: the object stage after ALL";
+
+/// Splits `results.json` of `ardet ablation` into the document as it was before issue 11
+/// added the object stage (its last key, `"objects"`, removed: exactly the bytes serde wrote
+/// without it) and the text of that key's value (empty when there is none).
+pub fn split_objects_key(bytes: &[u8]) -> (Vec<u8>, Vec<u8>) {
+    let key = b",\n  \"objects\": ";
+    match bytes.windows(key.len()).position(|w| w == key) {
+        Some(i) => {
+            let mut before = bytes[..i].to_vec();
+            before.extend_from_slice(b"\n}");
+            let value = bytes[i + key.len()..bytes.len().saturating_sub(2)].to_vec();
+            (before, value)
+        }
+        None => (bytes.to_vec(), Vec::new()),
+    }
+}
+
+/// Splits `ardet ablation`'s standard output into the text without the objects table and the
+/// table itself (a block ending in a blank line).
+pub fn split_objects_table(text: &str) -> (String, String) {
+    match text.find(OBJECTS_TABLE_START) {
+        Some(start) => {
+            let (start, end) = match text[start..].find("\n\n") {
+                Some(e) => (start, start + e + 2),
+                // The last block: its separating blank line goes with it.
+                None => (
+                    start - usize::from(text[..start].ends_with("\n\n")),
+                    text.len(),
+                ),
+            };
+            (
+                format!("{}{}", &text[..start], &text[end..]),
+                text[start..end].to_owned(),
+            )
+        }
+        None => (text.to_owned(), String::new()),
+    }
+}

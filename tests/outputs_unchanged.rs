@@ -2,7 +2,9 @@
 //! binary of commit 13169ba — before issue 12 moved the session format, the experiment
 //! harness, the detector families, the warp and the furniture catalogue into their own places.
 //! A refactoring changes where code lives, never what it writes: any digest that moves here
-//! is a behaviour change and must be explained, not re-recorded.
+//! is a behaviour change and must be explained, not re-recorded. Issue 11's object stage is
+//! digested apart (`…#objects`: the `"objects"` key of `results.json`, the objects table of
+//! `ablation`), so the paper's outputs are still checked against the old digests.
 //!
 //! The commands cover every writer: `synth` (built-in furniture with RGB, depth and simulated
 //! detections; textured assets; a phone trajectory), `synth overlay`, `synth furniture`,
@@ -66,10 +68,17 @@ fn collect(root: &Path, dir: &Path, out: &mut BTreeMap<String, u64>) {
             collect(root, &path, out);
         } else if path.file_name().is_some_and(|n| n != ".ardet-output") {
             let name = path.strip_prefix(root).expect("inside").to_string_lossy();
-            out.insert(
-                name.into_owned(),
-                fnv1a(&std::fs::read(&path).expect("file")),
-            );
+            let bytes = std::fs::read(&path).expect("file");
+            if path.file_name().is_some_and(|n| n == "results.json") {
+                // The paper's report as before issue 11, and the object stage's key apart.
+                let (before, objects) = ardet_tests::split_objects_key(&bytes);
+                out.insert(name.clone().into_owned(), fnv1a(&before));
+                if !objects.is_empty() {
+                    out.insert(format!("{name}#objects"), fnv1a(&objects));
+                }
+            } else {
+                out.insert(name.into_owned(), fnv1a(&bytes));
+            }
         }
     }
 }
@@ -296,7 +305,12 @@ fn digests() -> BTreeMap<String, u64> {
                 }
             })
             .collect();
-        out.insert(format!("{name}.stdout"), fnv1a(kept.join("\n").as_bytes()));
+        let text = kept.join("\n");
+        let (before, objects) = ardet_tests::split_objects_table(&text);
+        out.insert(format!("{name}.stdout"), fnv1a(before.as_bytes()));
+        if !objects.is_empty() {
+            out.insert(format!("{name}.stdout#objects"), fnv1a(objects.as_bytes()));
+        }
     }
     std::fs::remove_file(cwd.join("stream.jsonl")).expect("remove stream");
     std::fs::remove_file(cwd.join("shared")).expect("remove the link");
