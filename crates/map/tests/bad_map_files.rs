@@ -12,28 +12,12 @@ const HEADER: usize = 20;
 const CELL: usize = HEADER + 16;
 const N_RANGES: usize = HEADER + 24;
 
-/// CRC-32 (IEEE), bit by bit: an independent implementation of the file's checksum.
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                0xEDB8_8320 ^ (crc >> 1)
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
-}
-
 /// `bytes` with the f64 at `offset` replaced and the checksum recomputed.
 fn patched(bytes: &[u8], offset: usize, v: f64) -> Vec<u8> {
     let mut b = bytes.to_vec();
     b[offset..offset + 8].copy_from_slice(&v.to_le_bytes());
     let n = b.len() - 4;
-    let crc = crc32(&b[..n]);
+    let crc = common::crc32(&b[..n]);
     b[n..].copy_from_slice(&crc.to_le_bytes());
     b
 }

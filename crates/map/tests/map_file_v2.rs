@@ -8,28 +8,12 @@ use ardet_map::persist::{FORMAT_VERSION, OLDEST_FORMAT_VERSION};
 use ardet_map::{MapCapacity, MapError, MapSection, OnlineSemanticMap};
 use common::*;
 
-/// CRC-32 (IEEE), bit by bit: an independent implementation of the file's checksum.
-fn crc32(bytes: &[u8]) -> u32 {
-    let mut crc = !0u32;
-    for &b in bytes {
-        crc ^= u32::from(b);
-        for _ in 0..8 {
-            crc = if crc & 1 != 0 {
-                0xEDB8_8320 ^ (crc >> 1)
-            } else {
-                crc >> 1
-            };
-        }
-    }
-    !crc
-}
-
 /// `bytes` with the payload length and checksum recomputed (after a patch).
 fn resealed(mut bytes: Vec<u8>) -> Vec<u8> {
     let n = bytes.len() - 4;
     let payload_len = (n - 20) as u64;
     bytes[12..20].copy_from_slice(&payload_len.to_le_bytes());
-    let crc = crc32(&bytes[..n]);
+    let crc = common::crc32(&bytes[..n]);
     bytes[n..].copy_from_slice(&crc.to_le_bytes());
     bytes
 }

@@ -330,44 +330,44 @@ fn life_cycle_confirm_lose_and_find_again_and_ids_are_never_reused() {
     );
 }
 
+/// Frame `i` sees one new chair at x = `x0 + i` metres, from 3 m in front of it;
+/// `after_each` checks the tracker after every frame.
+fn chairs_in_a_row(
+    tracker: &mut ObjectTracker,
+    x0: f64,
+    n: u64,
+    after_each: impl Fn(&ObjectTracker),
+) {
+    for i in 0..n {
+        let b = ObjectBox {
+            center: Point3::new(x0 + i as f64, 0.45, -1.0),
+            ..truth_box()
+        };
+        let pose = camera_looking_at(
+            Point3::new(b.center.x, 0.45, 2.0),
+            Point3::new(b.center.x, 0.45, -1.0),
+        );
+        let mut dets = [sighting(&b, &pose, chair(), 0.8)];
+        run(tracker, i, pose, &mut dets).expect("valid");
+        after_each(tracker);
+    }
+}
+
 #[test]
 fn capacity_evicts_the_least_recently_seen() {
     let mut config = config();
     config.max_objects = Some(3);
     let mut tracker = ObjectTracker::new(config).expect("valid");
-    for i in 0..6u64 {
-        let b = ObjectBox {
-            center: Point3::new(-2.5 + i as f64, 0.45, -1.0),
-            ..truth_box()
-        };
-        let pose = camera_looking_at(
-            Point3::new(b.center.x, 0.45, 2.0),
-            Point3::new(b.center.x, 0.45, -1.0),
-        );
-        let mut dets = [sighting(&b, &pose, chair(), 0.8)];
-        run(&mut tracker, i, pose, &mut dets).expect("valid");
-        assert!(tracker.len() <= 3);
-    }
+    chairs_in_a_row(&mut tracker, -2.5, 6, |t| assert!(t.len() <= 3));
     let ids: Vec<u64> = tracker.objects().map(|o| o.id().0).collect();
     assert_eq!(ids, vec![3, 4, 5]);
 
     // A budget of 16: the 17th object triggers one pass down to 14 (7/8), the oldest going.
-    let mut config = super::tests::config();
-    config.max_objects = Some(16);
-    config.tentative_timeout_frames = 1000;
-    let mut tracker = ObjectTracker::new(config).expect("valid");
-    for i in 0..17u64 {
-        let b = ObjectBox {
-            center: Point3::new(-8.0 + i as f64, 0.45, -1.0),
-            ..truth_box()
-        };
-        let pose = camera_looking_at(
-            Point3::new(b.center.x, 0.45, 2.0),
-            Point3::new(b.center.x, 0.45, -1.0),
-        );
-        let mut dets = [sighting(&b, &pose, chair(), 0.8)];
-        run(&mut tracker, i, pose, &mut dets).expect("valid");
-    }
+    let mut larger = super::tests::config();
+    larger.max_objects = Some(16);
+    larger.tentative_timeout_frames = 1000;
+    let mut tracker = ObjectTracker::new(larger).expect("valid");
+    chairs_in_a_row(&mut tracker, -8.0, 17, |_| ());
     let ids: Vec<u64> = tracker.objects().map(|o| o.id().0).collect();
     assert_eq!(ids, (3..17).collect::<Vec<_>>());
 }

@@ -22,7 +22,7 @@ pub struct Args {
     /// Print the objects as JSON instead of the table.
     #[arg(long)]
     pub json: bool,
-    /// Also write objects.json, overlay_<frame>.png (projected 3D boxes and ids on the frame
+    /// Also write `objects.json`, `overlay_<frame>.png` (projected 3D boxes and ids on the frame
     /// that sees the most objects) and top_down.png into this folder (replaced whole).
     #[arg(long, value_name = "DIR")]
     pub out: Option<PathBuf>,

@@ -414,3 +414,19 @@ pub fn run(map: &mut ardet_map::OnlineSemanticMap, frames: &[Frame]) -> Vec<u64>
     }
     out.iter().map(|p| p.to_bits()).collect()
 }
+
+/// CRC-32 (IEEE), bit by bit: an independent implementation of the map file's checksum.
+pub fn crc32(bytes: &[u8]) -> u32 {
+    let mut crc = !0u32;
+    for &b in bytes {
+        crc ^= u32::from(b);
+        for _ in 0..8 {
+            crc = if crc & 1 != 0 {
+                0xEDB8_8320 ^ (crc >> 1)
+            } else {
+                crc >> 1
+            };
+        }
+    }
+    !crc
+}
