@@ -396,27 +396,30 @@ impl ObjectsReport {
             .clamp(120.0, SIZE as f64) as u32;
         let mut img = blank(height);
         let to_px = |x: f64, z: f64| [MARGIN + (x - x0) * s, MARGIN + (z - z0) * s];
-        let mut g = x0.floor();
-        while g <= x1.ceil() {
+        // Grid lines every 1 m, or every 10^k m on a larger plot: at most ~50 lines a side,
+        // whatever the extent an outlier gives the plot.
+        let step = 10f64.powi((span / 50.0).log10().ceil().max(0.0) as i32);
+        let mut g = (x0 / step).floor() * step;
+        while g <= x1 + step {
             draw_line(
                 &mut img,
-                to_px(g, z0 - 1.0),
-                to_px(g, z1 + 1.0),
+                to_px(g, z0 - step),
+                to_px(g, z1 + step),
                 1,
                 [225, 225, 225],
             );
-            g += 1.0;
+            g += step;
         }
-        let mut g = z0.floor();
-        while g <= z1.ceil() {
+        let mut g = (z0 / step).floor() * step;
+        while g <= z1 + step {
             draw_line(
                 &mut img,
-                to_px(x0 - 1.0, g),
-                to_px(x1 + 1.0, g),
+                to_px(x0 - step, g),
+                to_px(x1 + step, g),
                 1,
                 [225, 225, 225],
             );
-            g += 1.0;
+            g += step;
         }
         for pair in session.frames.windows(2) {
             let (a, b) = (
@@ -467,7 +470,7 @@ impl ObjectsReport {
             8,
             8,
             &format!(
-                "{} TOP DOWN  X RIGHT  Z DOWN  GRID 1 M  BLACK TRUE  COLOUR ESTIMATED",
+                "{} TOP DOWN  X RIGHT  Z DOWN  GRID {step} M  BLACK TRUE  COLOUR ESTIMATED",
                 self.session
             ),
             [0, 0, 0],
