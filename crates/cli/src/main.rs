@@ -152,26 +152,10 @@ fn main() -> std::process::ExitCode {
     match run(Cli::parse()) {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {}", error_chain(&e));
+            eprintln!("error: {}", ardet_experiment::error_text::error_chain(&e));
             std::process::ExitCode::FAILURE
         }
     }
-}
-
-/// `outer: cause: root`, skipping a cause whose text its parent already shows (library errors
-/// often print their source in their own message).
-fn error_chain(e: &anyhow::Error) -> String {
-    let mut text = e.to_string();
-    let mut last = text.clone();
-    for cause in e.chain().skip(1) {
-        let message = cause.to_string();
-        if !last.contains(&message) {
-            text.push_str(": ");
-            text.push_str(&message);
-        }
-        last = message;
-    }
-    text
 }
 
 fn run(cli: Cli) -> anyhow::Result<()> {
@@ -195,17 +179,6 @@ fn run(cli: Cli) -> anyhow::Result<()> {
 mod tests {
     use super::*;
     use clap::CommandFactory;
-
-    #[test]
-    fn error_chain_skips_causes_the_message_already_shows() {
-        let io = std::io::Error::new(std::io::ErrorKind::NotFound, "no such file");
-        let e = anyhow::Error::new(io)
-            .context("reading gt.json: no such file")
-            .context("ardet eval");
-        assert_eq!(error_chain(&e), "ardet eval: reading gt.json: no such file");
-        let e = anyhow::anyhow!("root").context("outer");
-        assert_eq!(error_chain(&e), "outer: root");
-    }
 
     #[test]
     fn cli_definition_is_consistent() {

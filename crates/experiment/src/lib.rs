@@ -23,6 +23,7 @@
 //! - [`soak`]: an hour of generated detections through the map and the object stage
 //!   (`ardet soak`: superpoints, objects, memory and per-frame cost per minute);
 //! - [`output`]: output folders that appear whole or not at all;
+//! - [`error_text`]: a failed command's error as one line of causes (the CLI's and Python's);
 //! - [`photos`]: the detector on still photos with an optional gravity (`ardet detect`);
 //! - [`replay`]: a JSON-lines stream of detections through the size test and the map, every
 //!   factor printed (`ardet replay`; cross-checked against an independent map).
@@ -51,6 +52,7 @@
 pub mod ablation;
 pub mod data;
 pub mod detection_pass;
+pub mod error_text;
 pub mod listing;
 pub mod object_report;
 pub mod objects;
