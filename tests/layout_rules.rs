@@ -7,7 +7,7 @@
 //!   the generator on no harness or CLI; nothing but the CLI crate depends on the CLI crate;
 //!   the C ABI on the pipeline only (no harness, generator, session format or CLI); the
 //!   object stage on the core alone;
-//! - the CLI is thin: `crates/cli` holds at most 1,350 lines of Rust (12 subcommands).
+//! - the CLI is thin: `crates/cli/src` holds at most 1,350 lines of Rust (12 subcommands).
 
 use std::collections::{BTreeMap, BTreeSet};
 use std::path::{Path, PathBuf};
@@ -273,7 +273,8 @@ fn crate_dependencies_point_one_way() {
 #[test]
 fn the_cli_is_thin() {
     let mut files = Vec::new();
-    rust_files(&Path::new(WORKSPACE).join("crates/cli"), &mut files);
+    // The shipped command line: `src/` (its integration tests, `crates/cli/tests/`, are not).
+    rust_files(&Path::new(WORKSPACE).join("crates/cli/src"), &mut files);
     let lines: usize = files
         .iter()
         .map(|f| {

@@ -6,7 +6,8 @@
 //!
 //! This facade re-exports the core data model and stage traits ([`core`]) and the paper's
 //! stages ([`orient`], [`scale`], [`map`], [`fuse`]), and wires them into ready pipelines:
-//! [`paper::paper_pipeline`], with each stage switchable for ablations.
+//! [`paper::paper_pipeline`], with each stage switchable for ablations. With the `rerun`
+//! feature, `ardet::rerun` (the `ardet-rerun` crate) logs everything to a rerun recording.
 //!
 //! ```
 //! use ardet::core::{ArFrame, BBox, Category, DetectContext, Detection, Detector, Gravity, Intrinsics};
@@ -50,4 +51,8 @@ pub use ardet_fuse as fuse;
 pub use ardet_map as map;
 pub use ardet_objects as objects;
 pub use ardet_orient as orient;
+/// Rerun logging of frames, detections with every factor, the map and the objects (feature
+/// `rerun`): [`ardet_rerun::RerunLog`].
+#[cfg(feature = "rerun")]
+pub use ardet_rerun as rerun;
 pub use ardet_scale as scale;

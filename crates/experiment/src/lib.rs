@@ -25,6 +25,8 @@
 //! - [`output`]: output folders that appear whole or not at all;
 //! - [`error_text`]: a failed command's error as one line of causes (the CLI's and Python's);
 //! - [`photos`]: the detector on still photos with an optional gravity (`ardet detect`);
+//! - [`rerun_log`]: `--rerun FILE.rrd`, the commands' frames logged to rerun through
+//!   `ardet-rerun` (feature `rerun`);
 //! - [`replay`]: a JSON-lines stream of detections through the size test and the map, every
 //!   factor printed (`ardet replay`; cross-checked against an independent map).
 //!
@@ -59,6 +61,7 @@ pub mod objects;
 pub mod output;
 pub mod photos;
 pub mod replay;
+pub mod rerun_log;
 pub mod rows;
 pub mod run;
 pub mod scoring;

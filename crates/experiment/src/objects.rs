@@ -10,7 +10,7 @@
 
 use anyhow::{Context, Result};
 use ardet::objects::{ObjectConfig, ObjectState, ObjectTracker, TrackedObject, UpFrame};
-use ardet::paper::{Modules, PaperConfig, paper_pipeline_with_objects};
+use ardet::paper::{Modules, ObjectPipeline, PaperConfig, paper_pipeline_with_objects};
 use ardet_core::nalgebra::{Isometry3, Point3, Vector3};
 use ardet_core::{FrameOutput, View};
 use ardet_eval::boxes3d::{GravityBox, Prediction3d, Truth3d, average_precision_3d, match_3d};
@@ -144,6 +144,26 @@ pub fn track_session(
     rescore: bool,
     mut on_frame: impl FnMut(&FrameOutput, &ObjectTracker) -> Result<()>,
 ) -> Result<ObjectTracker> {
+    track_session_with(
+        setup,
+        session,
+        index,
+        recorded,
+        rescore,
+        |_, out, pipeline| on_frame(out, &pipeline.objects),
+    )
+}
+
+/// [`track_session`] whose `on_frame` sees the frame's position in `session.frames`, its
+/// output and the whole pipeline right after it (the map as well as the tracker).
+pub fn track_session_with(
+    setup: &AblationSetup,
+    session: &Session,
+    index: usize,
+    recorded: &RecordedDetections,
+    rescore: bool,
+    mut on_frame: impl FnMut(usize, &FrameOutput, &ObjectPipeline<RecordedDetector<'_>>) -> Result<()>,
+) -> Result<ObjectTracker> {
     let config = PaperConfig {
         modules: Modules::ALL,
         scale_db: setup.scale_db.clone(),
@@ -160,12 +180,12 @@ pub fn track_session(
     let detector = RecordedDetector::new(recorded, View::Upright);
     let mut pipeline = paper_pipeline_with_objects(detector, config, objects)?;
     let mut output = FrameOutput::default();
-    for f in &session.frames {
+    for (i, f) in session.frames.iter().enumerate() {
         let frame = f.ar_frame(&session.intrinsics)?;
         pipeline
             .run_into(&frame, &mut output)
             .with_context(|| format!("objects: session {index}, frame {}", f.index))?;
-        on_frame(&output, &pipeline.objects)?;
+        on_frame(i, &output, &pipeline)?;
     }
     Ok(pipeline.objects)
 }

@@ -12,6 +12,8 @@ use ardet_detect::{OnnxDetector, OutputLayout};
 use ardet_session::RgbImage;
 use ardet_session::draw::draw_box;
 
+use crate::rerun_log::Recorder;
+
 /// One detection as `ardet detect` reports it.
 #[derive(Debug, Clone, Copy)]
 pub struct Reported {
@@ -63,6 +65,19 @@ pub fn detect_photo(
     h: u32,
     gravity: Option<Vector3<f64>>,
 ) -> Result<(f64, Vec<Reported>)> {
+    detect_photo_logged(detector, pixels, w, h, gravity, None)
+}
+
+/// [`detect_photo`], also logging the photo as frame `index` of `recorder`
+/// (`ardet detect --rerun`).
+pub fn detect_photo_logged(
+    detector: &mut OnnxDetector,
+    pixels: &[u8],
+    w: u32,
+    h: u32,
+    gravity: Option<Vector3<f64>>,
+    recorder: Option<(&Recorder, u64)>,
+) -> Result<(f64, Vec<Reported>)> {
     let image = ImageView::rgb8(pixels, w, h)?;
     let k = nominal_intrinsics(w, h)?;
     let g = gravity.unwrap_or_else(Vector3::y);
@@ -75,6 +90,14 @@ pub fn detect_photo(
     let upright = output
         .upright
         .context("the pipeline returned no upright view")?;
+    if let Some((r, index)) = recorder {
+        let photo = RgbImage {
+            width: w,
+            height: h,
+            data: pixels.to_vec(),
+        };
+        r.log_photo(index, &frame, &photo, &output)?;
+    }
     let reported = output
         .detections
         .iter()

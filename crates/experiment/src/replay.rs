@@ -26,6 +26,8 @@ use ardet_map::{MapConfig, OnlineSemanticMap};
 use ardet_scale::ScaleDb;
 use serde_json::Value;
 
+use crate::rerun_log::Recorder;
+
 /// The penalty of Eq. 2 (spec §5.2 default).
 const P_SCALE_PENALTY: f64 = 0.5;
 
@@ -53,9 +55,20 @@ struct OutputLine {
 /// Replays `input` (named `origin` in errors) against `db`, writing JSON lines to `output`.
 pub fn replay(
     input: impl BufRead,
+    output: impl Write,
+    db: &ScaleDb,
+    origin: &str,
+) -> anyhow::Result<()> {
+    replay_logged(input, output, db, origin, None)
+}
+
+/// [`replay`], also logging every frame to `recorder` (`ardet replay --rerun`).
+pub fn replay_logged(
+    input: impl BufRead,
     mut output: impl Write,
     db: &ScaleDb,
     origin: &str,
+    recorder: Option<&Recorder>,
 ) -> anyhow::Result<()> {
     let mut map = OnlineSemanticMap::new(MapConfig::with_scales(db.table().clone()))?;
     let mut detections = Vec::new();
@@ -116,6 +129,9 @@ pub fn replay(
             &mut p_map,
         )
         .with_context(at)?;
+        if let Some(r) = recorder {
+            r.log_replay_frame(frame as u64, &camera, &observations, &p_scale, &p_map, &map)?;
+        }
         for (j, d) in detections.iter().enumerate() {
             let line = OutputLine {
                 frame,

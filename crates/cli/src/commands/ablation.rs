@@ -46,6 +46,8 @@ pub struct Args {
     /// `seed_<S>/`.
     #[arg(long, value_name = "N", default_value_t = 1, value_parser = super::parse_sessions)]
     pub seeds: usize,
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 /// Where the sessions and the detector come from (shared with `ardet sweep`).
@@ -141,10 +143,14 @@ pub fn run(args: &Args) -> Result<()> {
         tide: args.tide,
         progress: true,
     };
+    let mut rec = args.rerun.open()?;
     // Refused before any work when --out may not be replaced.
     let staged = StagedDir::new(&args.out, args.force, &options.data.input_paths())?;
     let outcome = ardet_experiment::run_ablation(&options, staged.path())?;
     print!("{}", outcome.stdout);
+    if let Some(r) = &mut rec {
+        ardet_experiment::rerun_log::log_ablation(&options, r)?;
+    }
     super::commit_and_report(staged, "ablation", &outcome.wrote)?;
     eprintln!(
         "{} sessions, {} frames; total {:.1} s",
@@ -152,5 +158,5 @@ pub fn run(args: &Args) -> Result<()> {
         outcome.frames,
         started.elapsed().as_secs_f64()
     );
-    Ok(())
+    super::finish_rerun(rec)
 }

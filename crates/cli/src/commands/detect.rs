@@ -7,7 +7,9 @@ use ardet_experiment::output::StagedDir;
 
 use anyhow::{Context, Result};
 use ardet_detect::OutputLayout;
-use ardet_experiment::photos::{detect_photo, detector, json_line, table_text, write_overlay};
+use ardet_experiment::photos::{
+    detect_photo_logged, detector, json_line, table_text, write_overlay,
+};
 use nalgebra::Vector3;
 
 /// Options of `ardet detect`.
@@ -46,6 +48,8 @@ pub struct Args {
     /// Print one JSON line per photo instead of a table.
     #[arg(long)]
     pub json: bool,
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 fn parse_gravity(s: &str) -> Result<Vector3<f64>, String> {
@@ -65,6 +69,7 @@ fn parse_gravity(s: &str) -> Result<Vector3<f64>, String> {
 
 /// Runs `ardet detect`.
 pub fn run(args: &Args) -> Result<()> {
+    let rec = args.rerun.open()?;
     let mut detector = detector(
         &args.model,
         args.threads,
@@ -88,13 +93,14 @@ pub fn run(args: &Args) -> Result<()> {
             detector.layout().name()
         )?;
     }
-    for path in &args.images {
+    for (i, path) in args.images.iter().enumerate() {
         let rgb = image::open(path)
             .with_context(|| format!("reading {}", path.display()))?
             .to_rgb8();
         let (w, h) = rgb.dimensions();
         let pixels = rgb.into_raw();
-        let (roll_deg, dets) = detect_photo(&mut detector, &pixels, w, h, args.gravity)
+        let log = rec.as_ref().map(|r| (r, i as u64));
+        let (roll_deg, dets) = detect_photo_logged(&mut detector, &pixels, w, h, args.gravity, log)
             .with_context(|| format!("detecting in {}", path.display()))?;
         if args.json {
             stdout.write_all(json_line(path, roll_deg, &dets).as_bytes())?;
@@ -113,5 +119,5 @@ pub fn run(args: &Args) -> Result<()> {
     if let Some(staged) = staged {
         staged.commit("detect")?;
     }
-    Ok(())
+    super::finish_rerun(rec)
 }

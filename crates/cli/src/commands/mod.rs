@@ -13,6 +13,33 @@ pub mod study;
 pub mod sweep;
 pub mod synth;
 
+/// `--rerun FILE.rrd` of synth, ablation, replay and detect ([`ardet_experiment::rerun_log`]).
+#[derive(Debug, clap::Args)]
+pub struct RerunArgs {
+    /// Also log every frame to a rerun recording (view with `rerun FILE.rrd`, rerun-sdk
+    /// 0.36.3), written whole once the command succeeded; needs `--features rerun`.
+    #[arg(long, value_name = "FILE.rrd")]
+    pub rerun: Option<std::path::PathBuf>,
+}
+
+impl RerunArgs {
+    /// Checks the path and starts the recording, before any work.
+    pub fn open(&self) -> anyhow::Result<Option<ardet_experiment::rerun_log::Recorder>> {
+        let line: Vec<String> = std::env::args_os()
+            .map(|a| a.to_string_lossy().into())
+            .collect();
+        ardet_experiment::rerun_log::Recorder::open(self.rerun.as_deref(), &line)
+    }
+}
+
+/// Writes the recording into place, last, and says so.
+pub fn finish_rerun(r: Option<ardet_experiment::rerun_log::Recorder>) -> anyhow::Result<()> {
+    if let Some(path) = ardet_experiment::rerun_log::Recorder::close(r)? {
+        eprintln!("wrote {}", path.display());
+    }
+    Ok(())
+}
+
 /// `--threads N`: `1..=ardet_core::limits::MAX_THREADS` (more only slows down: issue 16 found
 /// `detect --threads 1000` taking minutes).
 pub fn parse_threads(s: &str) -> Result<usize, String> {

@@ -5,7 +5,7 @@ use std::io::BufWriter;
 use std::path::PathBuf;
 
 use anyhow::Context;
-use ardet_experiment::replay::replay;
+use ardet_experiment::replay::replay_logged as replay;
 use ardet_scale::ScaleDb;
 
 /// Options of `ardet replay`.
@@ -17,6 +17,8 @@ pub struct Args {
     /// JSON-lines input; `-` or nothing reads standard input.
     #[arg(value_name = "FILE|-")]
     pub input: Option<PathBuf>,
+    #[command(flatten)]
+    pub rerun: super::RerunArgs,
 }
 
 /// Runs the command: reads the stream, prints one line per detection to stdout.
@@ -25,11 +27,13 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
         Some(path) => ScaleDb::from_toml_file(path)?,
         None => ScaleDb::shipped(),
     };
+    let rec = args.rerun.open()?;
     let stdout = std::io::stdout();
     let out = BufWriter::new(stdout.lock());
+    let (stdin, r) = (std::io::stdin(), rec.as_ref());
     match args.input.as_deref() {
-        None => replay(std::io::stdin().lock(), out, &db, "<stdin>"),
-        Some(p) if p.as_os_str() == "-" => replay(std::io::stdin().lock(), out, &db, "<stdin>"),
+        None => replay(stdin.lock(), out, &db, "<stdin>", r)?,
+        Some(p) if p.as_os_str() == "-" => replay(stdin.lock(), out, &db, "<stdin>", r)?,
         Some(path) => {
             let file = std::fs::File::open(path)
                 .with_context(|| format!("cannot open {}", path.display()))?;
@@ -38,7 +42,9 @@ pub fn run(args: &Args) -> anyhow::Result<()> {
                 out,
                 &db,
                 &path.display().to_string(),
-            )
+                r,
+            )?
         }
     }
+    super::finish_rerun(rec)
 }

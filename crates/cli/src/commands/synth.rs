@@ -95,6 +95,8 @@ struct GenerateArgs {
     /// 640x480 like ARCore; 256x192 is the iPhone LiDAR's).
     #[arg(long, value_name = "WxH", value_parser = |s: &str| super::parse_wxh(s, 1))]
     depth_size: Option<(u32, u32)>,
+    #[command(flatten)]
+    rerun: super::RerunArgs,
 }
 
 #[derive(Debug, clap::Args)]
@@ -170,6 +172,7 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
         .flatten()
         .map(|p| p.as_path())
         .collect();
+    let mut rec = a.rerun.open()?;
     let staged = StagedDir::new(target, a.force, &inputs)?;
     let out = staged.path();
     let mut config = SynthConfig::default();
@@ -205,6 +208,9 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
         pool.install(|| write_rooms(a.rooms, a.seed, &config, out, a.detections, &|| bar.inc(1)));
     bar.finish_and_clear();
     let WriteSummary { frames, instances } = summary?;
+    if let Some(r) = &mut rec {
+        ardet_experiment::rerun_log::log_written_sessions(r, out)?;
+    }
     staged.commit("synth")?;
     println!(
         "{} rooms, {frames} frames, {instances} GT instances (original view) in {:.1} s -> {}",
@@ -212,7 +218,7 @@ fn generate(a: &GenerateArgs) -> anyhow::Result<()> {
         start.elapsed().as_secs_f64(),
         target.display()
     );
-    Ok(())
+    super::finish_rerun(rec)
 }
 
 fn overlay(a: &OverlayArgs) -> anyhow::Result<()> {
