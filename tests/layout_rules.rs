@@ -6,7 +6,9 @@
 //! - the crate dependency rules: the session format depends on no generator, harness or CLI;
 //!   the generator on no harness or CLI; nothing but the CLI crate depends on the CLI crate;
 //!   the C ABI on the pipeline only (no harness, generator, session format or CLI); the
-//!   object stage on the core alone;
+//!   object stage on the core alone; the rerun logger on the pipeline's crates only (no harness,
+//!   generator, session format, detector, evaluation or CLI); the Python package on anything
+//!   but the CLI;
 //! - the CLI is thin: `crates/cli/src` holds at most 1,350 lines of Rust (12 subcommands).
 
 use std::collections::{BTreeMap, BTreeSet};
@@ -15,7 +17,7 @@ use std::path::{Path, PathBuf};
 use ardet_tests::WORKSPACE;
 
 /// The crates with their source folders.
-const CRATES: [&str; 15] = [
+const CRATES: [&str; 17] = [
     "crates/core",
     "crates/orient",
     "crates/scale",
@@ -30,7 +32,9 @@ const CRATES: [&str; 15] = [
     "crates/ardet",
     "crates/realdata",
     "crates/fuzz-targets",
+    "crates/rerun",
     "synth",
+    "python",
 ];
 
 fn rust_files(dir: &Path, out: &mut Vec<PathBuf>) {
@@ -210,7 +214,7 @@ fn dependencies(krate: &str) -> BTreeSet<String> {
 
 #[test]
 fn crate_dependencies_point_one_way() {
-    let forbidden: [(&str, &[&str]); 8] = [
+    let forbidden: [(&str, &[&str]); 10] = [
         ("crates/core", &["ardet-"]),
         // A stage crate depends on the core alone, never on a sibling stage.
         (
@@ -244,6 +248,21 @@ fn crate_dependencies_point_one_way() {
             &["ardet-experiment", "ardet-cli", "ardet-detect", "ardet-map"],
         ),
         ("crates/experiment", &["ardet-cli"]),
+        // The rerun logger sees what the pipeline sees: frames, outputs, the map, the objects.
+        (
+            "crates/rerun",
+            &[
+                "ardet-experiment",
+                "ardet-cli",
+                "ardet-synth",
+                "ardet-session",
+                "ardet-realdata",
+                "ardet-eval",
+                "ardet-detect",
+            ],
+        ),
+        // The Python package is a front end like the CLI, never behind it.
+        ("python", &["ardet-cli"]),
         ("crates/fuzz-targets", &["ardet-cli"]),
         // The C ABI wraps the pipeline only: no harness, generator, session format or CLI in
         // an app's library.
