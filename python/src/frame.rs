@@ -219,18 +219,50 @@ fn gravity_of(
     Ok(g)
 }
 
-#[allow(clippy::too_many_arguments)]
+/// What every constructor takes beside the pose: gravity, points, image, depth, index, time.
+struct Extras<'a, 'py> {
+    gravity_in_world: Option<&'a Bound<'py, PyAny>>,
+    gravity_in_camera: Option<&'a Bound<'py, PyAny>>,
+    points: Option<&'a Bound<'py, PyAny>>,
+    image: Option<&'a Bound<'py, PyAny>>,
+    depth: Option<&'a Bound<'py, PyAny>>,
+    depth_intrinsics: Option<PyIntrinsics>,
+    index: u64,
+    timestamp_s: f64,
+}
+
+/// A frame from an ARCore/ARKit matrix (`convert`: [`from_arcore`] or [`from_arkit`]);
+/// gravity defaults to the SDKs' world −y.
+fn from_sdk(
+    convert: fn(&[f64; 16], ArMatrix) -> ardet_core::Result<Isometry3<f64>>,
+    intrinsics: PyIntrinsics,
+    matrix: &Bound<'_, PyAny>,
+    kind: &str,
+    extras: Extras<'_, '_>,
+) -> PyResult<PyFrame> {
+    let pose = convert(&column_major(matrix, "matrix")?, pose_kind(kind)?).map_err(core)?;
+    let gravity = match (extras.gravity_in_world, extras.gravity_in_camera) {
+        (None, None) => Gravity::arcore_world(),
+        (w, c) => gravity_of(w, c)?,
+    };
+    build(intrinsics, pose, gravity, extras)
+}
+
 fn build(
     intrinsics: PyIntrinsics,
     world_from_camera: Isometry3<f64>,
     gravity: Gravity,
-    points: Option<&Bound<'_, PyAny>>,
-    image: Option<&Bound<'_, PyAny>>,
-    depth: Option<&Bound<'_, PyAny>>,
-    depth_intrinsics: Option<PyIntrinsics>,
-    index: u64,
-    timestamp_s: f64,
+    extras: Extras<'_, '_>,
 ) -> PyResult<PyFrame> {
+    let Extras {
+        points,
+        image,
+        depth,
+        depth_intrinsics,
+        index,
+        timestamp_s,
+        ..
+    } = extras;
     let k = intrinsics.0;
     let points = match points {
         Some(p) => {
@@ -322,17 +354,17 @@ impl PyFrame {
     ) -> PyResult<Self> {
         let pose = pose_from_4x4(world_from_camera, "world_from_camera")?;
         let gravity = gravity_of(gravity_in_world, gravity_in_camera)?;
-        build(
-            intrinsics,
-            pose,
-            gravity,
+        let extras = Extras {
+            gravity_in_world,
+            gravity_in_camera,
             points,
             image,
             depth,
             depth_intrinsics,
             index,
             timestamp_s,
-        )
+        };
+        build(intrinsics, pose, gravity, extras)
     }
 
     /// A frame from ARCore's matrices: `Camera.getPose().toMatrix()` (`kind="pose"`) or
@@ -354,21 +386,21 @@ impl PyFrame {
         index: u64,
         timestamp_s: f64,
     ) -> PyResult<Self> {
-        let pose = from_arcore(&column_major(matrix, "matrix")?, pose_kind(kind)?).map_err(core)?;
-        let gravity = match (gravity_in_world, gravity_in_camera) {
-            (None, None) => Gravity::arcore_world(),
-            (w, c) => gravity_of(w, c)?,
-        };
-        build(
+        from_sdk(
+            from_arcore,
             intrinsics,
-            pose,
-            gravity,
-            points,
-            image,
-            depth,
-            depth_intrinsics,
-            index,
-            timestamp_s,
+            matrix,
+            kind,
+            Extras {
+                gravity_in_world,
+                gravity_in_camera,
+                points,
+                image,
+                depth,
+                depth_intrinsics,
+                index,
+                timestamp_s,
+            },
         )
     }
 
@@ -391,21 +423,21 @@ impl PyFrame {
         index: u64,
         timestamp_s: f64,
     ) -> PyResult<Self> {
-        let pose = from_arkit(&column_major(matrix, "matrix")?, pose_kind(kind)?).map_err(core)?;
-        let gravity = match (gravity_in_world, gravity_in_camera) {
-            (None, None) => Gravity::arcore_world(),
-            (w, c) => gravity_of(w, c)?,
-        };
-        build(
+        from_sdk(
+            from_arkit,
             intrinsics,
-            pose,
-            gravity,
-            points,
-            image,
-            depth,
-            depth_intrinsics,
-            index,
-            timestamp_s,
+            matrix,
+            kind,
+            Extras {
+                gravity_in_world,
+                gravity_in_camera,
+                points,
+                image,
+                depth,
+                depth_intrinsics,
+                index,
+                timestamp_s,
+            },
         )
     }
 

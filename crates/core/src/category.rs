@@ -160,6 +160,17 @@ impl Category {
         COCO[self.0 as usize].1
     }
 
+    /// A bright display colour (RGB), stable across runs and builds: one channel 255, the
+    /// others in 128–255, from a hash of the COCO id. Every picture ardet draws (PNG overlays,
+    /// plots, the rerun viewer) uses it, so a category looks the same everywhere.
+    pub fn colour(self) -> [u8; 3] {
+        let h = crate::hash::mix64(self.coco_id() as u64 * 0x9E37_79B9);
+        let pick = |s: u32| 80 + ((h >> s) & 0x7F) as u8 + 48;
+        let mut rgb = [pick(0), pick(8), pick(16)];
+        rgb[(h % 3) as usize] = 255;
+        rgb
+    }
+
     /// All 80 categories in contiguous-index order.
     pub fn all() -> impl ExactSizeIterator<Item = Category> + Clone {
         (0..Self::COUNT as u8).map(Category)
@@ -216,6 +227,18 @@ impl<'de> serde::Deserialize<'de> for Category {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn colours_are_bright_and_stable() {
+        for c in Category::all() {
+            let rgb = c.colour();
+            assert!(rgb.contains(&255), "{c}: {rgb:?}");
+            assert!(rgb.iter().all(|&v| v >= 128), "{c}: {rgb:?}");
+        }
+        // Pinned: the PNG overlays and the rerun viewer draw chairs in this colour.
+        let chair = Category::from_name("chair").map(Category::colour).ok();
+        assert_eq!(chair, Some([236, 255, 197]));
+    }
 
     #[test]
     fn table_has_80_distinct_increasing_ids() {

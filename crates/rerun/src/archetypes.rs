@@ -52,20 +52,10 @@ impl From<&FusedDetection> for DetectionFactors {
     }
 }
 
-/// The colour of a category: the same formula as the PNG overlays of `ardet-session`
-/// (`draw::category_colour`), so the viewer and the overlays agree.
-pub fn category_colour(c: Category) -> [u8; 3] {
-    let h = ardet_core::hash::mix64(c.coco_id() as u64 * 0x9E37_79B9);
-    let pick = |s: u32| 80 + ((h >> s) & 0x7F) as u8 + 48;
-    let mut rgb = [pick(0), pick(8), pick(16)];
-    rgb[(h % 3) as usize] = 255;
-    rgb
-}
-
 /// The 80 COCO categories as an annotation context: class id = official COCO id.
 pub fn coco_context() -> rerun::AnnotationContext {
     rerun::AnnotationContext::new(Category::all().map(|c| {
-        let [r, g, b] = category_colour(c);
+        let [r, g, b] = c.colour();
         (
             c.coco_id() as u16,
             c.name(),

@@ -10,13 +10,9 @@ use crate::image::RgbImage;
 use crate::session::{Session, SessionFrame};
 use ardet_core::View;
 
-/// A bright colour per category (stable across runs).
+/// A bright colour per category (stable across runs): [`Category::colour`].
 pub fn category_colour(c: Category) -> [u8; 3] {
-    let h = ardet_core::hash::mix64(c.coco_id() as u64 * 0x9E37_79B9);
-    let pick = |s: u32| 80 + ((h >> s) & 0x7F) as u8 + 48;
-    let mut rgb = [pick(0), pick(8), pick(16)];
-    rgb[(h % 3) as usize] = 255;
-    rgb
+    c.colour()
 }
 
 fn put(img: &mut RgbImage, x: i64, y: i64, c: [u8; 3]) {
