@@ -5,13 +5,13 @@
 //! values in, the Rust library's types through, numpy arrays and Python objects out. The Python
 //! API is documented in `python/ardet/_ardet.pyi` and `python/README.md`.
 //!
-//! - [`frame`]: `Intrinsics`, `Frame` (with `Frame.from_arcore` / `Frame.from_arkit`).
-//! - [`pipeline`]: `Pipeline` (the paper's stages, each switchable, the object stage optional),
+//! - `frame.rs`: `Intrinsics`, `Frame` (with `Frame.from_arcore` / `Frame.from_arkit`).
+//! - `pipeline.rs`: `Pipeline` (the paper's stages, each switchable, the object stage optional),
 //!   its detectors (a Python callable, `OnnxDetector`, or detections passed per frame), the
 //!   results (`Detection`, `UprightView`), the map's superpoints, save/load of the state.
-//! - [`eval`]: `evaluate` (the 12 COCO stats with `ardet eval --json`'s keys) and `COCOeval`,
+//! - `eval.rs`: `evaluate` (the 12 COCO stats with `ardet eval --json`'s keys) and `COCOeval`,
 //!   pycocotools' interface over ardet's bit-identical evaluation.
-//! - [`data`]: synthetic sessions (`synth`, `synth_session`), `read_session`, `ablation`.
+//! - `data.rs`: synthetic sessions (`synth`, `synth_session`), `read_session`, `ablation`.
 //!
 //! Errors are `ardet.ArdetError` (or its subclass `ardet.InputError` for invalid input) with
 //! the message the CLI prints for the same failure.
