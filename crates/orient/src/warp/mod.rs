@@ -33,10 +33,17 @@
 //! interleaved outputs (RGB8 packed and stored 12 bytes at a time), or after a 4x4
 //! transpose, per channel, for the NCHW planes (four `f32` per plane at a time). The SSE2
 //! kernel (the `x86_64` baseline) takes four 8-byte loads per pixel and unpacks; the SSSE3
-//! kernel, chosen at run time with `is_x86_feature_detected!`, takes two and one `pshufb`
-//! per tap row instead of the unpacking. A unit test checks that both agree with the
-//! portable kernel bit for bit, into every sink, including the columns at the end of the
-//! image.
+//! kernel takes two and one `pshufb` per tap row instead of the unpacking; the AVX2 kernel
+//! (`x86/avx2.rs`) does the SSSE3 kernel's arithmetic for eight columns per step, two per
+//! 256-bit register (column `k` in the low lane, `k + 4` in the high one, so that every
+//! in-lane instruction serves two columns), and stores 24 RGB8 bytes or eight `f32` per plane
+//! at a time. The best of the three the CPU has is chosen once at run time with
+//! `is_x86_feature_detected!` ([`WarpKernel::active`]: AVX2 is passed over on AMD's Zen and
+//! Zen+, whose 128-bit units make it slower there). A unit test checks that all three agree
+//! with the portable kernel bit for bit, into every sink, including the columns at the end of
+//! the image.
+//! There is no AVX-512 kernel: no machine here has AVX-512 (nor does valgrind, which runs the
+//! instruction-count check), and an unsafe kernel that was never run is not shipped.
 //!
 //! # Other layouts
 //! RGBA8, BGRA8 and 4:2:0 YUV (NV12, NV21, I420, `YUV_420_888`) are read tap by tap: each of
@@ -47,22 +54,28 @@
 //! `scripts/compare-yuv-opencv` for the comparison with OpenCV).
 //!
 //! `unsafe` is confined to this inner loop: calling the `#[target_feature]` kernels (SSE2 is
-//! always present; SSSE3 only after detection), the kernels' unchecked 8-byte loads (one
-//! range check per group of four columns, `o + stride + 11 ≤ data.len()` for each column's
-//! top-left tap offset `o`, guards them; a group that fails it, at the image's last bytes,
-//! takes the portable kernel), and the unaligned 16-byte `f32` stores into bounds-checked
-//! 4-element slices. It is justified by measurement: 640x480 RGB8 → 300x300 at a 30° roll
-//! (the bench workload), minimum of 500 runs on the shared 2-core development machine, in
-//! one session: the previous one-column-at-a-time SSE2 kernel 329 µs (RGB8) and 387 µs (NCHW
-//! f32); this SSE2 kernel 254 and 267 µs; the SSSE3 kernel 209 and 231 µs (the portable
-//! kernel took 657 µs NCHW in an earlier session). The compiler does not autovectorise the
-//! 3-channel gather on its own.
+//! always present; SSSE3 and AVX2 only after detection), the kernels' unchecked loads (one
+//! range check per group of columns guards them: `o + stride + 11 ≤ data.len()` for the
+//! 8-byte loads of each column's top-left tap offset `o` in a group of four, `o + stride +
+//! 16 ≤ data.len()` for the AVX2 kernel's 16-byte loads in a group of eight; a group that
+//! fails it, at the image's last bytes, takes the portable kernel), and the unaligned stores
+//! into bounds-checked slices (16 bytes of `f32` or 32 with AVX2; 16 + 8 RGB8 bytes). It is
+//! justified by measurement: 640x480 RGB8 → 300x300 at a 30° roll (the bench workload),
+//! minimum of 500 runs on the shared 2-core development machine, in one session: the previous
+//! one-column-at-a-time SSE2 kernel 329 µs (RGB8) and 387 µs (NCHW f32); this SSE2 kernel 254
+//! and 267 µs; the SSSE3 kernel 209 and 231 µs (the portable kernel took 657 µs NCHW in an
+//! earlier session). The compiler does not autovectorise the 3-channel gather on its own.
+//! `bash scripts/compare-opencv` times every kernel the CPU has beside OpenCV; on the Zen
+//! EPYC here (family 17h model 1), min of 2,000 calls: SSE2 339 / 396 µs, SSSE3 290 / 356 µs,
+//! AVX2 370 / 389 µs (RGB8 / NCHW f32), although AVX2 executes 26 % fewer instructions than
+//! SSSE3 (`benches/instructions.json`); its gain on CPUs with 256-bit units is not measured.
 
 // One job per file: `plan` splits each output row into pad, border band and fast span
 // (the fixed-point and interval maths); `scalar` is the portable kernel; `x86` the SSE2 and
-// SSSE3 kernels; `sink` where a row's values go (RGB8, NCHW or NHWC `f32`); `taps` the
+// SSSE3 kernels, `x86/avx2` the AVX2 one; `sink` where a row's values go (RGB8, NCHW or NHWC `f32`); `taps` the
 // sources of the other layouts (RGBA, BGRA, YUV: spec §5.1.7), `formats` their portable loop
 // and `formats_x86` their SSE2 kernels.
+mod dispatch;
 mod formats;
 #[cfg(target_arch = "x86_64")]
 mod formats_x86;
@@ -72,6 +85,8 @@ mod sink;
 mod taps;
 #[cfg(target_arch = "x86_64")]
 mod x86;
+
+pub use dispatch::WarpKernel;
 
 use std::fmt;
 

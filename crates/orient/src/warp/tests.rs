@@ -400,6 +400,8 @@ fn vector_kernels_equal_the_portable_one() {
     let norm = Norm::of(&spec);
     let (out_w, out_h) = (50usize, 40usize);
     let (mut compared, mut near_end) = (0, 0);
+    #[cfg_attr(not(target_arch = "x86_64"), allow(unused_mut))]
+    let mut avx2_rows = 0usize;
     for (angle, scale) in [
         (0.0f64, 1.0),
         (0.3, 0.7),
@@ -474,6 +476,11 @@ fn vector_kernels_equal_the_portable_one() {
                     let ssse3 = run(Kernel::Ssse3);
                     assert_eq!(ssse3, portable, "SSSE3: angle {angle}, row {j}");
                 }
+                if std::arch::is_x86_feature_detected!("avx2") {
+                    let avx2 = run(Kernel::Avx2);
+                    assert_eq!(avx2, portable, "AVX2: angle {angle}, row {j}");
+                    avx2_rows += usize::from(plan.safe.len() >= 8);
+                }
             }
             compared += plan.safe.len();
             let mut tap = (x, y);
@@ -486,6 +493,13 @@ fn vector_kernels_equal_the_portable_one() {
     }
     assert!(compared > 1000, "{compared}");
     assert!(near_end > 0, "no column reached the end of the image");
+    #[cfg(target_arch = "x86_64")]
+    if std::arch::is_x86_feature_detected!("avx2") {
+        assert!(
+            avx2_rows > 100,
+            "only {avx2_rows} rows of 8+ columns took the AVX2 groups"
+        );
+    }
 }
 
 /// Which kernel [`each_sink`] runs.
@@ -497,6 +511,8 @@ enum Kernel {
     Sse2,
     #[cfg(target_arch = "x86_64")]
     Ssse3,
+    #[cfg(target_arch = "x86_64")]
+    Avx2,
 }
 
 /// A kernel call for each sink type (the sinks are generic, so one closure per type).
@@ -522,6 +538,9 @@ fn each_sink(
             // SAFETY: the caller checked that the CPU has SSSE3.
             #[cfg(target_arch = "x86_64")]
             Kernel::Ssse3 => unsafe { span.fill_ssse3(cols, sink) },
+            // SAFETY: the caller checked that the CPU has AVX2.
+            #[cfg(target_arch = "x86_64")]
+            Kernel::Avx2 => unsafe { span.fill_avx2(cols, sink) },
         }
     }
     sinks(Sinks::Rgb8(&mut |sink| {

@@ -1,6 +1,9 @@
 //! The `x86_64` vector kernels (SSE2, and SSSE3 chosen at run time): the horizontal stages,
 //! the four-column groups with their range check, the vertical stages and the stores into
-//! the RGB8 row or the NCHW planes (normalised in registers).
+//! the RGB8 row or the NCHW planes (normalised in registers). The AVX2 kernel, eight columns
+//! per step with the same arithmetic, is in `avx2`.
+
+mod avx2;
 
 use std::arch::x86_64::{
     __m128, __m128i, _mm_add_epi32, _mm_and_si128, _mm_cvtepi32_ps, _mm_cvtsi128_si32,
