@@ -116,6 +116,9 @@ pub struct CocoDetection {
     pub score: f64,
 }
 
+/// The scanner of the common results shape (before the typed pass).
+mod scan;
+
 /// The typed fast pass: `None` whenever the hand walk must decide (error or odd input).
 mod fast {
     use super::*;
@@ -160,7 +163,7 @@ mod fast {
         score: f64,
     }
 
-    fn size_ok(b: &[f64; 4]) -> bool {
+    pub(super) fn size_ok(b: &[f64; 4]) -> bool {
         b.iter().all(|v| v.is_finite()) && b[2] >= 0.0 && b[3] >= 0.0
     }
 
@@ -343,7 +346,13 @@ pub fn load_results(path: impl AsRef<Path>) -> Result<Vec<CocoDetection>> {
 
 /// Parses a results document; `file` names it in errors.
 pub fn results_from_json_str(file: &str, text: &str) -> Result<Vec<CocoDetection>> {
-    if let Some(dets) = fast::results(text) {
+    // The scanner reads the common shape; serde whatever else (the same values), the `Value`
+    // walk below names the field of an error.
+    let scanned = scan::results(text).filter(|dets| {
+        dets.iter()
+            .all(|d| fast::size_ok(&d.bbox) && d.score.is_finite())
+    });
+    if let Some(dets) = scanned.or_else(|| fast::results(text)) {
         return Ok(dets);
     }
     let root: Value = serde_json::from_str(text).map_err(|source| Error::Json {
