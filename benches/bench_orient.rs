@@ -5,59 +5,14 @@
 
 use std::hint::black_box;
 
-use ardet_core::{ArFrame, Gravity, ImageView, Intrinsics, Orientation};
+use ardet_benches::workloads::orient::{H, OUT, W, frame_pixels, intrinsics, ssd_spec, stretched};
+use ardet_core::{ArFrame, Gravity, ImageView, Orientation};
 use ardet_orient::{
-    Canvas, GravityOrientation, Layout, Letterbox, LetterboxRounding, PixelRect, Placement,
-    TensorSpec, Warper, roll_from_gravity, upright_view,
+    Canvas, GravityOrientation, Layout, Letterbox, LetterboxRounding, PixelRect, Placement, Warper,
+    roll_from_gravity, upright_view,
 };
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use nalgebra::{Affine2, Isometry3, Matrix3, Vector3};
-
-const W: u32 = 640;
-const H: u32 = 480;
-const OUT: u32 = 300;
-
-/// A deterministic textured 640x480 frame (smooth gradients plus a hash, so that nothing is
-/// constant).
-fn frame_pixels() -> Vec<u8> {
-    let mut v = Vec::with_capacity((3 * W * H) as usize);
-    let mut state = 0x9e37_79b9_u32;
-    for y in 0..H {
-        for x in 0..W {
-            for c in 0..3u32 {
-                state ^= state << 13;
-                state ^= state >> 17;
-                state ^= state << 5;
-                v.push(((x / 3 + y / 2 + 40 * c + (state & 15)) % 256) as u8);
-            }
-        }
-    }
-    v
-}
-
-fn intrinsics() -> Intrinsics {
-    Intrinsics::new(500.0, 500.0, 320.0, 240.0, W, H).expect("valid intrinsics")
-}
-
-/// SSD-MobileNet-like input: 300x300, RGB, `x/127.5 − 1`.
-fn ssd_spec(layout: Layout) -> TensorSpec {
-    TensorSpec {
-        layout,
-        scale: 1.0 / 127.5,
-        mean: [1.0; 3],
-        std: [1.0; 3],
-        ..TensorSpec::raw(OUT, OUT)
-    }
-}
-
-/// Stretch the upright canvas onto the whole 300x300 tensor (every output pixel sampled).
-fn stretched(view: &ardet_core::UprightView) -> Affine2<f64> {
-    let sx = OUT as f64 / view.intrinsics.width as f64;
-    let sy = OUT as f64 / view.intrinsics.height as f64;
-    let tensor_from_upright =
-        Affine2::from_matrix_unchecked(Matrix3::new(sx, 0.0, 0.0, 0.0, sy, 0.0, 0.0, 0.0, 1.0));
-    tensor_from_upright * view.upright_from_original
-}
+use nalgebra::{Isometry3, Vector3};
 
 fn bench_orient(c: &mut Criterion) {
     let pixels = frame_pixels();

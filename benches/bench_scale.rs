@@ -12,88 +12,21 @@
 
 use std::hint::black_box;
 
+use ardet_benches::workloads::{Rng, scale};
 use ardet_core::{
-    ArFrame, BBox, Category, Detection, Factors, Fuser, Gravity, Intrinsics, ScaleAssessment,
-    ScaleContext, ScaleFilter, UprightView,
+    ArFrame, Detection, Factors, Fuser, Gravity, ScaleAssessment, ScaleContext, ScaleFilter,
+    UprightView,
 };
 use ardet_fuse::{MapBoostFuser, PaperFuser, WeightedFuser};
 use ardet_scale::PaperScaleFilter;
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
-use nalgebra::{Isometry3, Point3, Translation3, UnitQuaternion};
-
-/// xorshift64*: a deterministic workload.
-struct Rng(u64);
-impl Rng {
-    fn unit(&mut self) -> f64 {
-        self.0 ^= self.0 >> 12;
-        self.0 ^= self.0 << 25;
-        self.0 ^= self.0 >> 27;
-        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
-    }
-    fn range(&mut self, lo: f64, hi: f64) -> f64 {
-        lo + (hi - lo) * self.unit()
-    }
-}
-
-fn intrinsics() -> Intrinsics {
-    Intrinsics::new(500.0, 500.0, 320.0, 240.0, 640, 480).expect("valid intrinsics")
-}
-
-fn pose() -> Isometry3<f64> {
-    Isometry3::from_parts(
-        Translation3::new(1.5, 1.4, -0.7),
-        UnitQuaternion::from_euler_angles(0.2, 0.9, -0.1),
-    )
-}
-
-/// `n` world points: 90 % project into the 640x480 image at 0.5–6 m, 10 % are behind.
-fn points(n: usize, rng: &mut Rng) -> Vec<Point3<f64>> {
-    let k = intrinsics();
-    (0..n)
-        .map(|i| {
-            let z = rng.range(0.5, 6.0);
-            let (u, v) = (rng.range(0.0, 640.0), rng.range(0.0, 480.0));
-            let z = if i % 10 == 9 { -z } else { z };
-            let in_camera = Point3::new((u - k.cx) / k.fx * z, (v - k.cy) / k.fy * z, z);
-            pose() * in_camera
-        })
-        .collect()
-}
-
-fn detections(rng: &mut Rng) -> Vec<Detection> {
-    let labels = [
-        "chair",
-        "couch",
-        "tv",
-        "cup",
-        "bottle",
-        "book",
-        "dining table",
-        "potted plant",
-        "laptop",
-        "bed",
-    ];
-    labels
-        .iter()
-        .map(|name| {
-            let (w, h) = (rng.range(60.0, 260.0), rng.range(60.0, 260.0));
-            let (x, y) = (rng.range(0.0, 640.0 - w), rng.range(0.0, 480.0 - h));
-            Detection {
-                bbox: BBox::new(x, y, x + w, y + h).expect("ordered corners"),
-                label: Category::from_name(name).expect("COCO name"),
-                p_l: rng.range(0.3, 0.95),
-            }
-        })
-        .collect()
-}
 
 fn bench_scale(c: &mut Criterion) {
     let mut group = c.benchmark_group("scale");
     for n_points in [300usize, 1000] {
-        let mut rng = Rng(0x5ca1_ab1e ^ n_points as u64);
-        let world = points(n_points, &mut rng);
-        let dets = detections(&mut rng);
-        let frame = ArFrame::new(intrinsics(), pose(), Gravity::arcore_world()).with_points(&world);
+        let (world, dets) = scale::frame(n_points);
+        let frame = ArFrame::new(scale::intrinsics(), scale::pose(), Gravity::arcore_world())
+            .with_points(&world);
         let upright = UprightView::identity(&frame);
         let ctx = ScaleContext::new(&frame, &upright);
         let mut filter = PaperScaleFilter::default();
@@ -131,7 +64,7 @@ fn fuse_all(fuser: &impl Fuser, dets: &[Detection], factors: &[Factors]) -> f64 
 
 fn bench_fuse(c: &mut Criterion) {
     let mut rng = Rng(0xf05e);
-    let dets = detections(&mut rng);
+    let dets = scale::detections(&mut rng);
     let factors: Vec<Factors> = dets
         .iter()
         .map(|d| {

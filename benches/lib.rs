@@ -1,6 +1,8 @@
 //! Shared workloads for ardet's criterion benchmarks (the paper workload of spec §8), also
 //! used by the tests that make claims about the same hot path (no allocation per frame).
 
+pub mod workloads;
+
 use ardet_core::{DetectContext, Detection, Detector, Error, StageKind};
 use ardet_orient::{LetterboxRounding, Placement, TensorSpec, Warper};
 
