@@ -12,7 +12,7 @@
 
 use std::hint::black_box;
 
-use ardet_benches::workloads::{Rng, scale};
+use ardet_benches::workloads::scale;
 use ardet_core::{
     ArFrame, Detection, Factors, Fuser, Gravity, ScaleAssessment, ScaleContext, ScaleFilter,
     UprightView,
@@ -63,15 +63,7 @@ fn fuse_all(fuser: &impl Fuser, dets: &[Detection], factors: &[Factors]) -> f64 
 }
 
 fn bench_fuse(c: &mut Criterion) {
-    let mut rng = Rng(0xf05e);
-    let dets = scale::detections(&mut rng);
-    let factors: Vec<Factors> = dets
-        .iter()
-        .map(|d| {
-            let p_scale = if rng.unit() < 0.3 { 0.5 } else { 1.0 };
-            Factors::new(d.p_l, p_scale, rng.range(0.5, 1.0))
-        })
-        .collect();
+    let (dets, factors) = scale::fuse_inputs();
     let mut group = c.benchmark_group("fuse");
     group.throughput(Throughput::Elements(dets.len() as u64));
     let weighted = WeightedFuser::new(0.5, 2.0).expect("valid exponents");

@@ -24,10 +24,10 @@ use std::path::{Path, PathBuf};
 use std::process::{Command, ExitCode};
 
 use anyhow::{Context, Result, bail, ensure};
-use ardet_benches::workloads::{self, Rng};
+use ardet_benches::workloads;
 use ardet_core::{
-    ArFrame, Factors, FrameOutput, Fuser, Gravity, ImageView, MapContext, ScaleAssessment,
-    ScaleContext, ScaleFilter, UprightView,
+    ArFrame, FrameOutput, Fuser, Gravity, ImageView, MapContext, ScaleAssessment, ScaleContext,
+    ScaleFilter, UprightView,
 };
 use ardet_eval::{CocoInstances, evaluate, results_from_json_str, results_to_json_string};
 use ardet_fuse::PaperFuser;
@@ -243,15 +243,7 @@ fn map_frame() -> Call {
 }
 
 fn fuse() -> Call {
-    let mut rng = Rng(0xf05e);
-    let dets = workloads::scale::detections(&mut rng);
-    let factors: Vec<Factors> = dets
-        .iter()
-        .map(|d| {
-            let p_scale = if rng.unit() < 0.3 { 0.5 } else { 1.0 };
-            Factors::new(d.p_l, p_scale, rng.range(0.5, 1.0))
-        })
-        .collect();
+    let (dets, factors) = workloads::scale::fuse_inputs();
     Box::new(move || {
         let p: f64 = dets
             .iter()

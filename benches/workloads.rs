@@ -5,8 +5,8 @@
 use ardet::orient::upright_view;
 use ardet::paper::{PaperConfig, PaperPipeline, paper_pipeline};
 use ardet_core::{
-    ArFrame, BBox, Category, Detection, FrameOutput, Geometry, Gravity, ImageView, Intrinsics,
-    MapContext, MapObservation, ScaleRange, ScaleTable,
+    ArFrame, BBox, Category, Detection, Factors, FrameOutput, Geometry, Gravity, ImageView,
+    Intrinsics, MapContext, MapObservation, ScaleRange, ScaleTable,
 };
 use ardet_eval::{CocoAnnotation, CocoCategory, CocoDetection, CocoImage, CocoInstances};
 use ardet_map::{MapConfig, OnlineSemanticMap};
@@ -165,6 +165,21 @@ pub mod scale {
                 }
             })
             .collect()
+    }
+
+    /// The fuser workload: 10 detections and their factors (`p_scale` 0.5 for ~30 %, `p_map`
+    /// in 0.5–1).
+    pub fn fuse_inputs() -> (Vec<Detection>, Vec<Factors>) {
+        let mut rng = Rng(0xf05e);
+        let dets = detections(&mut rng);
+        let factors = dets
+            .iter()
+            .map(|d| {
+                let p_scale = if rng.unit() < 0.3 { 0.5 } else { 1.0 };
+                Factors::new(d.p_l, p_scale, rng.range(0.5, 1.0))
+            })
+            .collect();
+        (dets, factors)
     }
 
     /// The points and detections of the `n_points` case (its own seed per size).
