@@ -205,7 +205,7 @@ impl<'a> Scanner<'a> {
         if n.fraction.is_some() || n.exponent {
             return None;
         }
-        let magnitude = n.digits?;
+        let magnitude = self.magnitude(&n)?;
         if n.negative {
             // serde_json reads `-0` as the float `-0.0`, which an `i64` field refuses.
             if magnitude == 0 {
@@ -214,6 +214,18 @@ impl<'a> Scanner<'a> {
             0i64.checked_sub_unsigned(magnitude)
         } else {
             i64::try_from(magnitude).ok()
+        }
+    }
+
+    /// The magnitude of an integer literal as serde_json reads it: a `u64` (more than 19
+    /// digits are parsed again, checked; past `u64::MAX` it gives up).
+    fn magnitude(&self, n: &Number) -> Option<u64> {
+        match n.digits {
+            Some(m) => Some(m),
+            None => {
+                let digits = &self.b[n.start + usize::from(n.negative)..self.at];
+                std::str::from_utf8(digits).ok()?.parse().ok()
+            }
         }
     }
 
@@ -228,9 +240,8 @@ impl<'a> Scanner<'a> {
         let sign = |v: f64| if n.negative { -v } else { v };
         let value = match (n.digits, n.fraction, n.exponent) {
             // serde_json: an integer literal is its u64 magnitude converted, negated for a
-            // minus sign (`-0` is `-0.0`); one too long for 19 digits gives up here.
-            (Some(m), None, false) => sign(m as f64),
-            (None, None, false) => return None,
+            // minus sign (`-0` is `-0.0`); one past u64::MAX gives up here.
+            (_, None, false) => sign(self.magnitude(&n)? as f64),
             // Clinger's fast path: both operands exact, one rounding.
             (Some(m), Some(k), false) if m <= 1 << 53 && k <= 22 => sign(m as f64 / POW10[k]),
             // The standard library's parser is correctly rounded, as serde_json's is with
@@ -320,6 +331,13 @@ mod tests {
         .expect("long numbers");
         assert_eq!(d[0].bbox[0], 0.123_456_789_012_345_68);
         assert_eq!(d[0].score, 0.1 + 0.2);
+        // Integer literals of 20 digits up to u64::MAX (past it, serde's own float parse).
+        let d = agree(&one(
+            r#""image_id":1,"category_id":1,"bbox":[10000000000000000000,18446744073709551615,0,0],"score":-10000000000000000000"#,
+        ))
+        .expect("20-digit integers");
+        assert_eq!(d[0].bbox[..2], [1e19, 18_446_744_073_709_551_615u64 as f64]);
+        assert_eq!(d[0].score, -1e19);
         // What it leaves to serde: another key, an escaped key, a duplicate, -0 as an id, an
         // integer past u64, a fraction in an id, trailing text, bad numbers.
         let base = r#""image_id":1,"category_id":1,"bbox":[0,0,1,1],"score":0.5"#;
