@@ -205,7 +205,10 @@ impl<'a> Scanner<'a> {
         if n.fraction.is_some() || n.exponent {
             return None;
         }
-        let magnitude = self.magnitude(&n)?;
+        let magnitude = match n.digits {
+            Some(m) => m,
+            None => self.magnitude(&n)?,
+        };
         if n.negative {
             // serde_json reads `-0` as the float `-0.0`, which an `i64` field refuses.
             if magnitude == 0 {
@@ -219,6 +222,7 @@ impl<'a> Scanner<'a> {
 
     /// The magnitude of an integer literal as serde_json reads it: a `u64` (more than 19
     /// digits are parsed again, checked; past `u64::MAX` it gives up).
+    #[cold]
     fn magnitude(&self, n: &Number) -> Option<u64> {
         match n.digits {
             Some(m) => Some(m),
@@ -241,7 +245,8 @@ impl<'a> Scanner<'a> {
         let value = match (n.digits, n.fraction, n.exponent) {
             // serde_json: an integer literal is its u64 magnitude converted, negated for a
             // minus sign (`-0` is `-0.0`); one past u64::MAX gives up here.
-            (_, None, false) => sign(self.magnitude(&n)? as f64),
+            (Some(m), None, false) => sign(m as f64),
+            (None, None, false) => sign(self.magnitude(&n)? as f64),
             // Clinger's fast path: both operands exact, one rounding.
             (Some(m), Some(k), false) if m <= 1 << 53 && k <= 22 => sign(m as f64 / POW10[k]),
             // The standard library's parser is correctly rounded, as serde_json's is with
