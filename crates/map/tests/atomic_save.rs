@@ -9,6 +9,7 @@
 
 mod common;
 
+use std::io::{BufRead, BufReader};
 use std::process::{Command, Stdio};
 use std::time::{Duration, Instant};
 
@@ -18,6 +19,8 @@ use common::*;
 use nalgebra::Point3;
 
 const CHILD_ENV: &str = "ARDET_ATOMIC_SAVE_CHILD";
+/// The line the child prints when its map is built and its saves begin.
+const SAVING: &str = "ardet-atomic-save-child: saving";
 
 /// A map of `n` superpoints, one per observation, 10 m apart (no two merge).
 fn big_map(n: usize, label: usize) -> OnlineSemanticMap {
@@ -67,6 +70,9 @@ fn child_saves_until_killed() {
         panic!("run only by `a_kill_during_save_always_leaves_a_loadable_map`");
     };
     let map = big_map(60_000, 1);
+    // The parent starts its kill timer at this line (building the map takes seconds in a debug
+    // build on a loaded machine: a timer from the spawn could expire before the first save).
+    println!("{SAVING}");
     loop {
         map.save_to_path(&path).expect("save");
     }
@@ -95,15 +101,23 @@ fn a_kill_during_save_always_leaves_a_loadable_map() {
                 "child_saves_until_killed",
                 "--test-threads",
                 "1",
+                "--nocapture",
             ])
             .env(CHILD_ENV, &path)
-            .stdout(Stdio::null())
+            .stdout(Stdio::piped())
             .stderr(Stdio::null())
             .spawn()
             .expect("child starts");
-        // The child spends a while building its map, then saves in a loop: kill it at a
-        // random moment of that loop.
-        let wait = Duration::from_millis(300 + rng.below(1200) as u64);
+        // The child spends a while building its map, then says so and saves in a loop: kill
+        // it at a random moment of that loop.
+        let stdout = child.stdout.take().expect("piped");
+        let saving = BufReader::new(stdout)
+            .lines()
+            .map_while(Result::ok)
+            // libtest's `test child_saves_until_killed ... ` precedes it on the same line.
+            .any(|line| line.ends_with(SAVING));
+        assert!(saving, "kill {kill}: the child ended before saving");
+        let wait = Duration::from_millis(rng.below(1200) as u64);
         let started = Instant::now();
         while started.elapsed() < wait {
             std::thread::sleep(Duration::from_millis(10));
