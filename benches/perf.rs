@@ -637,7 +637,7 @@ impl Environment {
     /// Whether the CPU under valgrind runs `kernel` (from the feature probe).
     fn has_kernel(&self, kernel: WarpKernel) -> bool {
         match kernel {
-            WarpKernel::Portable | WarpKernel::Sse2 => true,
+            WarpKernel::Portable | WarpKernel::Simd | WarpKernel::Sse2 => true,
             k => self.cpu_features.iter().any(|f| f == k.name()),
         }
     }

@@ -7,8 +7,11 @@ use std::sync::OnceLock;
 /// gives the same bits; they differ in speed only.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord)]
 pub enum WarpKernel {
-    /// One pixel at a time, every load bounds-checked (non-x86 targets).
+    /// One pixel at a time, every load bounds-checked (big-endian targets).
     Portable,
+    /// One pixel at a time with the `wide` crate's portable vectors: NEON on `aarch64`, SSE2
+    /// on `x86_64` (the kernel of little-endian targets other than `x86_64`).
+    Simd,
     /// Four columns per step, the `x86_64` baseline.
     Sse2,
     /// Four columns per step, `pshufb` instead of unpacking.
@@ -19,18 +22,20 @@ pub enum WarpKernel {
 
 impl WarpKernel {
     /// Every kernel, slowest first.
-    pub const ALL: [WarpKernel; 4] = [
+    pub const ALL: [WarpKernel; 5] = [
         WarpKernel::Portable,
+        WarpKernel::Simd,
         WarpKernel::Sse2,
         WarpKernel::Ssse3,
         WarpKernel::Avx2,
     ];
 
-    /// The kernel's name: `portable`, `sse2`, `ssse3`, `avx2` (what `ARDET_WARP_KERNEL`
-    /// takes).
+    /// The kernel's name: `portable`, `simd`, `sse2`, `ssse3`, `avx2` (what
+    /// `ARDET_WARP_KERNEL` takes).
     pub fn name(self) -> &'static str {
         match self {
             WarpKernel::Portable => "portable",
+            WarpKernel::Simd => "simd",
             WarpKernel::Sse2 => "sse2",
             WarpKernel::Ssse3 => "ssse3",
             WarpKernel::Avx2 => "avx2",
@@ -66,8 +71,10 @@ fn supported() -> WarpKernel {
             WarpKernel::Sse2
         }
     }
-    #[cfg(not(target_arch = "x86_64"))]
-    WarpKernel::Portable
+    #[cfg(all(not(target_arch = "x86_64"), target_endian = "little"))]
+    return WarpKernel::Simd;
+    #[cfg(all(not(target_arch = "x86_64"), target_endian = "big"))]
+    return WarpKernel::Portable;
 }
 
 /// The choice of [`WarpKernel::active`], given what the CPU supports, whether it splits
@@ -132,6 +139,9 @@ mod tests {
             "never beyond the CPU"
         );
         assert_eq!(choose(Sse2, false, Some("portable")), Portable);
+        assert_eq!(choose(Avx2, true, Some("simd")), Simd);
+        assert_eq!(choose(Simd, false, None), Simd, "aarch64");
+        assert_eq!(choose(Simd, false, Some("ssse3")), Simd, "aarch64");
         assert_eq!(
             choose(Avx2, false, Some("neon")),
             Avx2,

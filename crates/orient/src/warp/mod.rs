@@ -45,6 +45,16 @@
 //! There is no AVX-512 kernel: no machine here has AVX-512 (nor does valgrind, which runs the
 //! instruction-count check), and an unsafe kernel that was never run is not shipped.
 //!
+//! The portable SIMD kernel (`simd.rs`, [`WarpKernel::Simd`]) is the SSE2 kernel's arithmetic
+//! one column at a time in the `wide` crate's vectors, in safe code: NEON on `aarch64` (the
+//! kernel phones run), SSE2 on `x86_64`, where it runs only when `ARDET_WARP_KERNEL=simd` asks
+//! for it (the bit-identity test runs it on every target). Its 16-bit lanes are read from
+//! 32-bit ones, which holds on little-endian targets; a big-endian one runs the portable
+//! kernel. On the Zen EPYC here its SSE2 code takes 601 / 718 µs (RGB8 / NCHW f32, min of
+//! 2,000 calls; 6.6 / 7.0 M instructions) against the portable kernel's 1,071 / 1,233 µs
+//! (9.6 / 9.9 M) and the four-column SSE2 kernel's 352 / 398 µs (3.7 / 3.8 M); on NEON it is
+//! not measured (no ARM machine here).
+//!
 //! # Other layouts
 //! RGBA8, BGRA8 and 4:2:0 YUV (NV12, NV21, I420, `YUV_420_888`) are read tap by tap: each of
 //! the four taps of an output pixel as an RGB value (YUV converted with the chroma of its 2x2
@@ -71,8 +81,8 @@
 //! SSSE3 (`benches/instructions.json`); its gain on CPUs with 256-bit units is not measured.
 
 // One job per file: `plan` splits each output row into pad, border band and fast span
-// (the fixed-point and interval maths); `scalar` is the portable kernel; `x86` the SSE2 and
-// SSSE3 kernels, `x86/avx2` the AVX2 one; `sink` where a row's values go (RGB8, NCHW or NHWC `f32`); `taps` the
+// (the fixed-point and interval maths); `scalar` is the portable kernel, `simd` the portable
+// SIMD one; `x86` the SSE2 and SSSE3 kernels, `x86/avx2` the AVX2 one; `sink` where a row's values go (RGB8, NCHW or NHWC `f32`); `taps` the
 // sources of the other layouts (RGBA, BGRA, YUV: spec §5.1.7), `formats` their portable loop
 // and `formats_x86` their SSE2 kernels.
 mod dispatch;
@@ -81,6 +91,8 @@ mod formats;
 mod formats_x86;
 mod plan;
 mod scalar;
+#[cfg(target_endian = "little")]
+mod simd;
 mod sink;
 mod taps;
 #[cfg(target_arch = "x86_64")]

@@ -1,8 +1,8 @@
 //! Row planning: the validated source geometry, the split of each output row into pad, the
 //! clamped border band and the fast span whose 2x2 taps are all inside the image, and the
 //! exact fixed-point (32.32) and interval arithmetic that split rests on. [`Span::fill`]
-//! hands the fast span to a kernel (`scalar`, or on `x86_64` the vector kernels in `x86`:
-//! AVX2, SSSE3 or SSE2, the best the CPU has).
+//! hands the fast span to a kernel (`scalar`; `simd`, the portable SIMD one, NEON on `aarch64`;
+//! or on `x86_64` the vector kernels in `x86`: AVX2, SSSE3 or SSE2, the best the CPU has).
 
 use std::ops::Range;
 
@@ -75,22 +75,27 @@ impl Span<'_> {
     /// Interpolates columns `cols` (the first at `(self.x, self.y)`) into `sink`.
     #[inline]
     pub(super) fn fill<S: RowSink>(&self, cols: Range<usize>, sink: &mut S) {
-        #[cfg(target_arch = "x86_64")]
         match WarpKernel::active() {
             // SAFETY: `active` returns `Avx2` only where the CPU has AVX2 (detected), which
             // implies every target feature the callee is compiled with (AVX2 and the SSE
             // levels below it).
+            #[cfg(target_arch = "x86_64")]
             WarpKernel::Avx2 => unsafe { self.fill_avx2(cols, sink) },
             // SAFETY: `active` returns `Ssse3` only where the CPU has SSSE3 (detected), the
             // only target feature the callee is compiled with beyond the x86_64 baseline.
+            #[cfg(target_arch = "x86_64")]
             WarpKernel::Ssse3 => unsafe { self.fill_ssse3(cols, sink) },
             // SAFETY: SSE2 is part of the x86_64 baseline, so the `sse2` target feature the
             // callee is compiled with is always present.
+            #[cfg(target_arch = "x86_64")]
             WarpKernel::Sse2 => unsafe { self.fill_sse2(cols, sink) },
+            #[cfg(target_endian = "little")]
+            WarpKernel::Simd => self.fill_simd(cols, sink),
             WarpKernel::Portable => self.fill_scalar(cols, sink),
+            // Kernels this target does not compile (`active` never returns them).
+            #[allow(unreachable_patterns)]
+            _ => self.fill_scalar(cols, sink),
         }
-        #[cfg(not(target_arch = "x86_64"))]
-        self.fill_scalar(cols, sink)
     }
 
     /// Byte offset of the top-left tap and the weights of column `(x, y)`.

@@ -468,6 +468,11 @@ fn vector_kernels_equal_the_portable_one() {
             let portable = run(Kernel::Scalar);
             let dispatched = run(Kernel::Fill);
             assert_eq!(dispatched, portable, "dispatch: angle {angle}, row {j}");
+            #[cfg(target_endian = "little")]
+            {
+                let simd = run(Kernel::Simd);
+                assert_eq!(simd, portable, "portable SIMD: angle {angle}, row {j}");
+            }
             #[cfg(target_arch = "x86_64")]
             {
                 let sse2 = run(Kernel::Sse2);
@@ -507,6 +512,8 @@ fn vector_kernels_equal_the_portable_one() {
 enum Kernel {
     Scalar,
     Fill,
+    #[cfg(target_endian = "little")]
+    Simd,
     #[cfg(target_arch = "x86_64")]
     Sse2,
     #[cfg(target_arch = "x86_64")]
@@ -532,6 +539,8 @@ fn each_sink(
         match kernel {
             Kernel::Scalar => span.fill_scalar(cols, sink),
             Kernel::Fill => span.fill(cols, sink),
+            #[cfg(target_endian = "little")]
+            Kernel::Simd => span.fill_simd(cols, sink),
             // SAFETY: SSE2 is part of the x86_64 baseline.
             #[cfg(target_arch = "x86_64")]
             Kernel::Sse2 => unsafe { span.fill_sse2(cols, sink) },
