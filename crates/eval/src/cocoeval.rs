@@ -720,23 +720,37 @@ fn interpolated_precisions(
         rc[t].clear();
         pr[t].clear();
     }
+    // The false positives at threshold t so far are the detections seen that are neither a
+    // true positive nor ignored there: `fp[t] = seen − tp[t] − ignored[t]`, counted without a
+    // loop over the thresholds for each detection (ignored ones are rare).
+    // A detection ignored at every threshold (unmatched and outside the area range: the
+    // common case) counts once in `ignored_everywhere`, not per threshold.
+    const EVERY: u16 = (1 << T) - 1;
     let mut tp = [0u32; T];
-    let mut fp = [0u32; T];
+    let mut n_ignored = [0u32; T];
+    let (mut seen, mut ignored_everywhere) = (0u32, 0u32);
     for &x in order {
         let x = x as usize;
         let (Some(&mat), Some(&ign)) = (matched.get(x), ignored.get(x)) else {
             continue;
         };
-        let fp_bits = !mat & !ign;
-        for (t, f) in fp.iter_mut().enumerate() {
-            *f += u32::from((fp_bits >> t) & 1);
+        seen += 1;
+        if ign & EVERY == EVERY {
+            ignored_everywhere += 1;
+            continue;
+        }
+        if ign != 0 {
+            for (t, n) in n_ignored.iter_mut().enumerate() {
+                *n += u32::from((ign >> t) & 1);
+            }
         }
         let tp_bits = mat & !ign;
         if tp_bits != 0 {
             for t in 0..T {
                 if (tp_bits >> t) & 1 != 0 {
                     tp[t] += 1;
-                    let (tp_f, fp_f) = (tp[t] as f64, fp[t] as f64);
+                    let fp = seen - tp[t] - n_ignored[t] - ignored_everywhere;
+                    let (tp_f, fp_f) = (tp[t] as f64, fp as f64);
                     rc[t].push(tp_f / npig_f);
                     pr[t].push(tp_f / (fp_f + tp_f + EPS));
                 }
@@ -768,35 +782,89 @@ fn interpolated_precisions(
     }
 }
 
-/// Stable two-pass counting sort by (category, image): file order is kept within a pair.
-fn sort_by_category_then_image<B: Copy>(
-    items: Vec<(usize, B)>,
-    n_cats: usize,
-    n_images: usize,
-    image_of: impl Fn(&B) -> u32,
-) -> Vec<(usize, B)> {
-    fn pass<B: Copy>(
-        items: &[(usize, B)],
-        n_keys: usize,
-        key: impl Fn(&(usize, B)) -> usize,
-    ) -> Vec<(usize, B)> {
-        let mut start = vec![0usize; n_keys + 1];
-        for it in items {
-            start[key(it) + 1] += 1;
+/// Positions of sorted, distinct ids: a table over `[min, max]` where the ids are that dense
+/// (COCO's image and category ids usually are), else binary search (which mispredicts its
+/// way through ~11 branches per lookup: 300,000 lookups of the 2,000-image set took 15 ms).
+struct IdIndex {
+    ids: Vec<i64>,
+    min: i64,
+    /// `table[id − min]`: the position of `id`, or `u32::MAX`.
+    table: Vec<u32>,
+}
+
+impl IdIndex {
+    fn new(ids: Vec<i64>) -> Self {
+        let (min, max) = match (ids.first(), ids.last()) {
+            (Some(&min), Some(&max)) => (min, max),
+            _ => {
+                return IdIndex {
+                    ids,
+                    min: 0,
+                    table: Vec::new(),
+                };
+            }
+        };
+        let span = max.abs_diff(min);
+        let dense = span < 4 * ids.len() as u64 + 1024 && ids.len() < u32::MAX as usize;
+        let mut table = Vec::new();
+        if dense {
+            table = vec![u32::MAX; span as usize + 1];
+            for (i, &id) in ids.iter().enumerate() {
+                table[id.abs_diff(min) as usize] = i as u32;
+            }
         }
-        for k in 0..n_keys {
-            start[k + 1] += start[k];
-        }
-        let mut out = items.to_vec();
-        for it in items {
-            let slot = &mut start[key(it)];
-            out[*slot] = *it;
-            *slot += 1;
-        }
-        out
+        IdIndex { ids, min, table }
     }
-    let by_image = pass(&items, n_images, |(_, b)| image_of(b) as usize);
-    pass(&by_image, n_cats, |(k, _)| *k)
+
+    /// The position of `id` among the ids.
+    #[inline]
+    fn get(&self, id: i64) -> Option<usize> {
+        if self.table.is_empty() {
+            return self.ids.binary_search(&id).ok();
+        }
+        let at = id
+            .checked_sub(self.min)
+            .and_then(|d| usize::try_from(d).ok())?;
+        match *self.table.get(at)? {
+            u32::MAX => None,
+            i => Some(i as usize),
+        }
+    }
+}
+
+/// The boxes of `keyed` (category index, box) grouped by category, file order kept within one
+/// (a stable counting sort: 80 write streams, sequential each), and where each category's run
+/// starts (`starts[k]..starts[k + 1]`).
+fn group_by_category<B: Copy>(keyed: &[(usize, B)], n_cats: usize) -> (Vec<B>, Vec<usize>) {
+    let mut starts = vec![0usize; n_cats + 1];
+    for (k, _) in keyed {
+        starts[k + 1] += 1;
+    }
+    for k in 0..n_cats {
+        starts[k + 1] += starts[k];
+    }
+    let mut cursor = starts.clone();
+    let Some(&(_, first)) = keyed.first() else {
+        return (Vec::new(), starts);
+    };
+    let mut out = vec![first; keyed.len()];
+    for &(k, b) in keyed {
+        out[cursor[k]] = b;
+        cursor[k] += 1;
+    }
+    (out, starts)
+}
+
+/// The mutable runs `starts[k]..starts[k + 1]` of `items`.
+fn runs<'a, B>(mut items: &'a mut [B], starts: &[usize]) -> Vec<&'a mut [B]> {
+    starts
+        .windows(2)
+        .map(|w| {
+            let (run, rest) = std::mem::take(&mut items).split_at_mut(w[1] - w[0]);
+            items = rest;
+            run
+        })
+        .collect()
 }
 
 /// Evaluates detections against a ground truth, as `COCOeval(gt, gt.loadRes(dt), 'bbox')`
@@ -810,24 +878,15 @@ pub fn evaluate(gt: &CocoInstances, dets: &[CocoDetection]) -> Result<CocoEval> 
     let mut cat_ids: Vec<i64> = gt.categories.iter().map(|c| c.id).collect();
     cat_ids.sort_unstable();
     cat_ids.dedup();
-    let find = |ids: &[i64], id: i64| ids.binary_search(&id).ok();
+    let (images, categories) = (IdIndex::new(img_ids), IdIndex::new(cat_ids));
 
-    for (index, d) in dets.iter().enumerate() {
-        if find(&img_ids, d.image_id).is_none() {
-            return Err(Error::UnknownResultImage {
-                index,
-                image_id: d.image_id,
-            });
-        }
-    }
-
-    // (category index, box), stable-sorted by (category, image): file order within a pair.
+    // (category index, box), in file order.
     let gt_keyed: Vec<(usize, GtBox)> = gt
         .annotations
         .iter()
         .filter_map(|a| {
-            let k = find(&cat_ids, a.category_id)?;
-            let img = find(&img_ids, a.image_id)?;
+            let k = categories.get(a.category_id)?;
+            let img = images.get(a.image_id)?;
             Some((
                 k,
                 GtBox {
@@ -840,50 +899,44 @@ pub fn evaluate(gt: &CocoInstances, dets: &[CocoDetection]) -> Result<CocoEval> 
             ))
         })
         .collect();
-    let gt_keyed = sort_by_category_then_image(gt_keyed, cat_ids.len(), img_ids.len(), |g| g.img);
-    let dt_keyed: Vec<(usize, DtBox)> = dets
-        .iter()
-        .filter_map(|d| {
-            let k = find(&cat_ids, d.category_id)?;
-            let img = find(&img_ids, d.image_id)?;
-            Some((
-                k,
-                DtBox {
-                    img: img as u32,
-                    bbox: d.bbox,
-                    score: d.score,
-                    area: d.bbox[2] * d.bbox[3],
-                },
-            ))
-        })
+    let k_count = categories.ids.len();
+    let (mut gt_boxes, gt_start) = group_by_category(&gt_keyed, k_count);
+    drop(gt_keyed);
+    // In file order; the first detection of an unknown image is the error.
+    let mut dt_keyed: Vec<(usize, DtBox)> = Vec::with_capacity(dets.len());
+    for (index, d) in dets.iter().enumerate() {
+        let img = images.get(d.image_id).ok_or(Error::UnknownResultImage {
+            index,
+            image_id: d.image_id,
+        })?;
+        let Some(k) = categories.get(d.category_id) else {
+            continue;
+        };
+        dt_keyed.push((
+            k,
+            DtBox {
+                img: img as u32,
+                bbox: d.bbox,
+                score: d.score,
+                area: d.bbox[2] * d.bbox[3],
+            },
+        ));
+    }
+    let (mut dt_boxes, dt_start) = group_by_category(&dt_keyed, k_count);
+    drop(dt_keyed);
+
+    // Per category, in parallel: the runs sorted by image, stably (file order within an
+    // image), then evaluated.
+    let category_runs: Vec<(&mut [GtBox], &mut [DtBox])> = runs(&mut gt_boxes, &gt_start)
+        .into_iter()
+        .zip(runs(&mut dt_boxes, &dt_start))
         .collect();
-    let dt_keyed = sort_by_category_then_image(dt_keyed, cat_ids.len(), img_ids.len(), |d| d.img);
-
-    let k_count = cat_ids.len();
-    let starts = |keys: &mut dyn Iterator<Item = usize>, n: usize| -> Vec<usize> {
-        let mut st = vec![0usize; k_count + 1];
-        for k in keys {
-            st[k + 1] += 1;
-        }
-        for k in 0..k_count {
-            st[k + 1] += st[k];
-        }
-        debug_assert_eq!(st[k_count], n);
-        st
-    };
-    let gt_start = starts(&mut gt_keyed.iter().map(|(k, _)| *k), gt_keyed.len());
-    let dt_start = starts(&mut dt_keyed.iter().map(|(k, _)| *k), dt_keyed.len());
-    let gt_boxes: Vec<GtBox> = gt_keyed.into_iter().map(|(_, g)| g).collect();
-    let dt_boxes: Vec<DtBox> = dt_keyed.into_iter().map(|(_, d)| d).collect();
-
-    let per_category: Vec<CategoryResult> = (0..k_count)
+    let per_category: Vec<CategoryResult> = category_runs
         .into_par_iter()
-        .map_init(Scratch::default, |s, k| {
-            eval_category(
-                &gt_boxes[gt_start[k]..gt_start[k + 1]],
-                &dt_boxes[dt_start[k]..dt_start[k + 1]],
-                s,
-            )
+        .map_init(Scratch::default, |s, (gts, dts)| {
+            gts.sort_by_key(|g| g.img);
+            dts.sort_by_key(|d| d.img);
+            eval_category(gts, dts, s)
         })
         .collect();
 
@@ -891,8 +944,8 @@ pub fn evaluate(gt: &CocoInstances, dets: &[CocoDetection]) -> Result<CocoEval> 
     const R: usize = NUM_RECALL_THRESHOLDS;
     const M: usize = MAX_DETS.len();
     let mut out = CocoEval {
-        cat_ids,
-        num_images: img_ids.len(),
+        cat_ids: categories.ids,
+        num_images: images.ids.len(),
         precision: vec![-1.0; T * R * k_count * 4 * M],
         recall: vec![-1.0; T * k_count * 4 * M],
         summary: CocoSummary::from_array([-1.0; 12]),

@@ -22,8 +22,10 @@ pub struct Args {
 
 /// Evaluates and prints to stdout.
 pub fn run(args: &Args) -> anyhow::Result<()> {
-    let gt = CocoInstances::load(&args.gt)?;
-    let dets = load_results(&args.dt)?;
+    // Both files at once (the results file is itself scanned in parts); the ground truth's
+    // error first where both fail, as when they were read one after the other.
+    let (gt, dets) = rayon::join(|| CocoInstances::load(&args.gt), || load_results(&args.dt));
+    let (gt, dets) = (gt?, dets?);
     let summary = evaluate(&gt, &dets)
         .with_context(|| args.dt.display().to_string())?
         .summary();

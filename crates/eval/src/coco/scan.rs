@@ -15,28 +15,109 @@
 
 use super::CocoDetection;
 
+/// Documents at least this long per part are scanned in parts, one per rayon thread (a part
+/// of 1 MiB is ~11,000 detections; below that the split costs more than it saves).
+const PART_MIN_BYTES: usize = 1 << 20;
+
 /// The detections of `text`, or `None` where this scanner does not read it (module docs).
+///
+/// A long document is cut into parts at detection boundaries and the parts are scanned at
+/// once ([`results_in_parts`]); the result is the same as scanning it whole.
 pub(super) fn results(text: &str) -> Option<Vec<CocoDetection>> {
-    let mut s = Scanner {
-        b: text.as_bytes(),
-        at: 0,
-    };
+    let parts = (text.len() / PART_MIN_BYTES).clamp(1, rayon::current_num_threads());
+    results_in_parts(text, parts)
+}
+
+/// [`results`] with the document cut into at most `parts` parts.
+///
+/// A cut is made before a `{` whose previous non-whitespace byte is a `,`, and the parts are
+/// scanned as the runs of detections they must be: the first opens the array, the last closes
+/// it, and the bytes between two parts are whitespace, the comma and whitespace. That is
+/// exact, not a heuristic: in a document of the common shape every `{` opens a detection
+/// (its keys are four fixed strings and its values numbers and one array), so the parts of
+/// such a document all scan, to its detections in order; and parts that all scan join, with
+/// the checked separators, into a document of the common shape. A document that is not of the
+/// common shape (a `{` inside a string, say) thus fails in some part, as it fails whole.
+fn results_in_parts(text: &str, parts: usize) -> Option<Vec<CocoDetection>> {
+    let b = text.as_bytes();
+    // `(end of the part before, start of the next)` of each cut.
+    let mut cuts = Vec::new();
+    let mut from = 0;
+    for i in 1..parts {
+        let target = (i * b.len() / parts).max(from);
+        let Some(cut) = cut_at_or_after(b, target) else {
+            break;
+        };
+        from = cut.1 + 1;
+        cuts.push(cut);
+    }
+    if cuts.is_empty() {
+        return run(b, true, true);
+    }
+    let mut ranges = Vec::with_capacity(cuts.len() + 1);
+    let mut start = 0;
+    for &(end, next) in &cuts {
+        ranges.push(start..end);
+        start = next;
+    }
+    ranges.push(start..b.len());
+    let last = ranges.len() - 1;
+    use rayon::prelude::*;
+    let scanned: Vec<Option<Vec<CocoDetection>>> = ranges
+        .into_par_iter()
+        .enumerate()
+        .map(|(i, range)| run(&b[range], i == 0, i == last))
+        .collect();
+    let mut out = Vec::with_capacity(scanned.iter().flatten().map(Vec::len).sum());
+    for part in scanned {
+        out.extend(part?);
+    }
+    Some(out)
+}
+
+/// The first cut at or after `target`: a `{` at `next ≥ target` whose previous non-whitespace
+/// byte is a `,` at `end`.
+fn cut_at_or_after(b: &[u8], target: usize) -> Option<(usize, usize)> {
+    let mut at = target;
+    loop {
+        let next = at + b.get(at..)?.iter().position(|&c| c == b'{')?;
+        let end = b[..next]
+            .iter()
+            .rposition(|c| !matches!(c, b' ' | b'\t' | b'\n' | b'\r'));
+        if let Some(end) = end.filter(|&end| b[end] == b',') {
+            return Some((end, next));
+        }
+        at = next + 1;
+    }
+}
+
+/// Scans one part: `[` first where `open`, then detections separated by commas, then `]` and
+/// the end of the document where `close`, else the end of the part after a detection (the
+/// whole document is the part that opens and closes).
+fn run(b: &[u8], open: bool, close: bool) -> Option<Vec<CocoDetection>> {
+    let mut s = Scanner { b, at: 0 };
     s.skip_ws();
-    s.expect(b'[')?;
     // A detection is ~90 bytes of JSON: reserve from the size, never more than it allows.
-    let mut out = Vec::with_capacity(text.len() / 96);
-    s.skip_ws();
-    if s.peek() == Some(b']') {
-        s.at += 1;
-    } else {
-        loop {
-            out.push(s.detection()?);
+    let mut out = Vec::with_capacity(b.len() / 96);
+    if open {
+        s.expect(b'[')?;
+        s.skip_ws();
+        if close && s.peek() == Some(b']') {
+            s.at += 1;
             s.skip_ws();
-            match s.next()? {
-                b',' => s.skip_ws(),
-                b']' => break,
-                _ => return None,
-            }
+            return (s.at == b.len()).then_some(out);
+        }
+    }
+    loop {
+        out.push(s.detection()?);
+        s.skip_ws();
+        if !close && s.peek().is_none() {
+            return Some(out);
+        }
+        match s.next()? {
+            b',' => s.skip_ws(),
+            b']' if close => break,
+            _ => return None,
         }
     }
     s.skip_ws();
@@ -421,6 +502,63 @@ mod tests {
                 id_ok(i) && id_ok(c) && b.iter().all(|t| float_ok(t)) && float_ok(s)
             });
             prop_assert_eq!(scanned.is_some(), in_range, "{}", text);
+            // In parts (up to one per detection), the same detections, or the same refusal.
+            let whole = scanned.as_deref().map(bits);
+            for parts in [2, 3, 7] {
+                let split = results_in_parts(&text, parts);
+                prop_assert_eq!(split.as_deref().map(bits), whole.clone(), "{} parts: {}", parts, text);
+            }
         }
+
+        /// Documents cut anywhere a `{` follows a `,`, including inside strings and after a
+        /// trailing comma: in parts they are read exactly when they are read whole.
+        #[test]
+        fn parts_refuse_what_the_whole_refuses(
+            dets in proptest::collection::vec(0..6usize, 1..6),
+            sep in ws(),
+        ) {
+            let base = r#""image_id":1,"category_id":2,"bbox":[0,0,1,1],"score":0.5"#;
+            let text = format!("[{}]", dets.iter().map(|kind| match kind {
+                0 | 1 => format!("{{{base}}}"),
+                2 => format!("{{{base},\"note\":\"a,{{b\"}}"),
+                3 => format!("{{{base}}}{sep},"),
+                4 => format!("{sep}{{{sep}{base}{sep}}}{sep}"),
+                _ => format!("{{\"image_id\":{{}},{base}}}"),
+            }).collect::<Vec<_>>().join(&format!(",{sep}")));
+            let whole = run(text.as_bytes(), true, true).as_deref().map(bits);
+            for parts in 1..=8 {
+                let split = results_in_parts(&text, parts);
+                prop_assert_eq!(split.as_deref().map(bits), whole.clone(), "{} parts: {}", parts, text);
+            }
+        }
+    }
+
+    #[test]
+    fn a_long_document_is_read_in_parts_as_it_is_whole() {
+        let det = |i: usize| {
+            format!(
+                r#"{{"image_id":{i},"category_id":{},"bbox":[{}.5,2,3,4],"score":0.{i}}}"#,
+                i % 7,
+                i % 13
+            )
+        };
+        // Past two parts' minimum, so that `results` itself splits where it has threads.
+        let n = 2 * PART_MIN_BYTES / 60;
+        let text = format!("[{}]", (0..n).map(det).collect::<Vec<_>>().join(",\n "));
+        let whole = run(text.as_bytes(), true, true).expect("the common shape");
+        assert_eq!(whole.len(), n);
+        for parts in [1, 2, 5] {
+            let split = results_in_parts(&text, parts).expect("the common shape in parts");
+            assert_eq!(bits(&split), bits(&whole), "{parts} parts");
+        }
+        assert_eq!(bits(&results(&text).expect("scanned")), bits(&whole));
+        // A string with a `{` after a comma, past the middle: refused in parts as whole.
+        let bad = text.replacen(
+            &det(n * 3 / 4),
+            r#"{"image_id":1,"category_id":2,"bbox":[0,0,1,1],"score":0.5,"x":",{"}"#,
+            1,
+        );
+        assert!(run(bad.as_bytes(), true, true).is_none());
+        assert!(results_in_parts(&bad, 2).is_none());
     }
 }

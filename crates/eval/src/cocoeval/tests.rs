@@ -391,7 +391,12 @@ fn literal_curve(matched: &[u16], ignored: &[u16], bit: u16, npig: usize) -> ([f
 proptest::proptest! {
     #[test]
     fn true_positive_only_curve_equals_literal_loop(
-        dets in proptest::collection::vec((0u16..1024, 0u16..1024), 0..80),
+        // Ignored at every threshold (1023: unmatched outside the area range) often, as in
+        // real data, where the accumulation counts it apart.
+        dets in proptest::collection::vec(
+            (0u16..1024, proptest::prop_oneof![0u16..1024, proptest::strategy::Just(1023u16), proptest::strategy::Just(0u16)]),
+            0..80,
+        ),
         npig in 1usize..50,
     ) {
         let matched: Vec<u16> = dets.iter().map(|d| d.0).collect();
@@ -410,4 +415,39 @@ proptest::proptest! {
             proptest::prop_assert_eq!(q[t].map(f64::to_bits), want_q.map(f64::to_bits));
         }
     }
+}
+
+proptest::proptest! {
+    /// The id index finds exactly what a binary search finds: dense ids (the table), sparse
+    /// ones (the search) and ids at the ends of `i64`.
+    #[test]
+    fn id_index_equals_binary_search(
+        ids in proptest::collection::vec(
+            proptest::prop_oneof![-50i64..3000, proptest::num::i64::ANY],
+            0..300,
+        ),
+        queries in proptest::collection::vec(
+            proptest::prop_oneof![-60i64..3100, proptest::num::i64::ANY],
+            0..100,
+        ),
+        dense in proptest::bool::ANY,
+    ) {
+        let mut sorted: Vec<i64> = ids.iter().copied().filter(|id| !dense || (-50..3000).contains(id)).collect();
+        if !dense && ids.len() % 3 == 0 {
+            sorted.extend([i64::MIN, i64::MAX]);
+        }
+        sorted.sort_unstable();
+        sorted.dedup();
+        let index = IdIndex::new(sorted.clone());
+        for q in queries.iter().chain(&sorted).chain(&[i64::MIN, i64::MAX, 0]) {
+            proptest::prop_assert_eq!(index.get(*q), sorted.binary_search(q).ok(), "{}", q);
+        }
+    }
+}
+
+#[test]
+fn id_index_uses_a_table_where_ids_are_dense() {
+    assert!(!IdIndex::new((1..=2000).collect()).table.is_empty());
+    assert!(IdIndex::new(vec![1, 1 << 40]).table.is_empty());
+    assert_eq!(IdIndex::new(Vec::new()).get(0), None);
 }
