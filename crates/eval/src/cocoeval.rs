@@ -832,41 +832,6 @@ impl IdIndex {
     }
 }
 
-/// The boxes of `keyed` (category index, box) grouped by category, file order kept within one
-/// (a stable counting sort: 80 write streams, sequential each), and where each category's run
-/// starts (`starts[k]..starts[k + 1]`).
-fn group_by_category<B: Copy>(keyed: &[(usize, B)], n_cats: usize) -> (Vec<B>, Vec<usize>) {
-    let mut starts = vec![0usize; n_cats + 1];
-    for (k, _) in keyed {
-        starts[k + 1] += 1;
-    }
-    for k in 0..n_cats {
-        starts[k + 1] += starts[k];
-    }
-    let mut cursor = starts.clone();
-    let Some(&(_, first)) = keyed.first() else {
-        return (Vec::new(), starts);
-    };
-    let mut out = vec![first; keyed.len()];
-    for &(k, b) in keyed {
-        out[cursor[k]] = b;
-        cursor[k] += 1;
-    }
-    (out, starts)
-}
-
-/// The mutable runs `starts[k]..starts[k + 1]` of `items`.
-fn runs<'a, B>(mut items: &'a mut [B], starts: &[usize]) -> Vec<&'a mut [B]> {
-    starts
-        .windows(2)
-        .map(|w| {
-            let (run, rest) = std::mem::take(&mut items).split_at_mut(w[1] - w[0]);
-            items = rest;
-            run
-        })
-        .collect()
-}
-
 /// Evaluates detections against a ground truth, as `COCOeval(gt, gt.loadRes(dt), 'bbox')`
 /// followed by `evaluate()`, `accumulate()` and `summarize()`.
 ///
@@ -880,90 +845,90 @@ pub fn evaluate(gt: &CocoInstances, dets: &[CocoDetection]) -> Result<CocoEval> 
     cat_ids.dedup();
     let (images, categories) = (IdIndex::new(img_ids), IdIndex::new(cat_ids));
 
-    // (category index, box), in file order.
-    let gt_keyed: Vec<(usize, GtBox)> = gt
-        .annotations
-        .iter()
-        .filter_map(|a| {
-            let k = categories.get(a.category_id)?;
-            let img = images.get(a.image_id)?;
-            Some((
-                k,
-                GtBox {
-                    img: img as u32,
-                    bbox: a.bbox,
-                    area: a.area,
-                    crowd: a.iscrowd,
-                    id_nonzero: a.id != 0,
-                },
-            ))
-        })
-        .collect();
     let k_count = categories.ids.len();
-    let (mut gt_boxes, gt_start) = group_by_category(&gt_keyed, k_count);
-    drop(gt_keyed);
-    // In file order; the first detection of an unknown image is the error.
-    let mut dt_keyed: Vec<(usize, DtBox)> = Vec::with_capacity(dets.len());
+
+    // The boxes of each category in file order (two passes: count, then push into vectors
+    // of the exact size, so that every box is written once, sequentially in its category).
+    let mut gt_count = vec![0usize; k_count];
+    for a in &gt.annotations {
+        if let (Some(k), Some(_)) = (categories.get(a.category_id), images.get(a.image_id)) {
+            gt_count[k] += 1;
+        }
+    }
+    let mut gt_boxes: Vec<Vec<GtBox>> = gt_count.iter().map(|&n| Vec::with_capacity(n)).collect();
+    for a in &gt.annotations {
+        if let (Some(k), Some(img)) = (categories.get(a.category_id), images.get(a.image_id)) {
+            gt_boxes[k].push(GtBox {
+                img: img as u32,
+                bbox: a.bbox,
+                area: a.area,
+                crowd: a.iscrowd,
+                id_nonzero: a.id != 0,
+            });
+        }
+    }
+    // The first detection of an unknown image is the error.
+    let mut dt_count = vec![0usize; k_count];
     for (index, d) in dets.iter().enumerate() {
-        let img = images.get(d.image_id).ok_or(Error::UnknownResultImage {
-            index,
-            image_id: d.image_id,
-        })?;
-        let Some(k) = categories.get(d.category_id) else {
-            continue;
-        };
-        dt_keyed.push((
-            k,
-            DtBox {
+        if images.get(d.image_id).is_none() {
+            return Err(Error::UnknownResultImage {
+                index,
+                image_id: d.image_id,
+            });
+        }
+        if let Some(k) = categories.get(d.category_id) {
+            dt_count[k] += 1;
+        }
+    }
+    let mut dt_boxes: Vec<Vec<DtBox>> = dt_count.iter().map(|&n| Vec::with_capacity(n)).collect();
+    for d in dets {
+        if let (Some(k), Some(img)) = (categories.get(d.category_id), images.get(d.image_id)) {
+            dt_boxes[k].push(DtBox {
                 img: img as u32,
                 bbox: d.bbox,
                 score: d.score,
                 area: d.bbox[2] * d.bbox[3],
-            },
-        ));
+            });
+        }
     }
-    let (mut dt_boxes, dt_start) = group_by_category(&dt_keyed, k_count);
-    drop(dt_keyed);
 
-    // Per category, in parallel: the runs sorted by image, stably (file order within an
-    // image), then evaluated.
-    let category_runs: Vec<(&mut [GtBox], &mut [DtBox])> = runs(&mut gt_boxes, &gt_start)
-        .into_iter()
-        .zip(runs(&mut dt_boxes, &dt_start))
-        .collect();
-    let per_category: Vec<CategoryResult> = category_runs
+    // Per category, in parallel: its boxes sorted by image, stably (file order within an
+    // image: the (category, image, file) order), then evaluated.
+    let per_category: Vec<CategoryResult> = gt_boxes
         .into_par_iter()
-        .map_init(Scratch::default, |s, (gts, dts)| {
+        .zip(dt_boxes)
+        .map_init(Scratch::default, |s, (mut gts, mut dts)| {
             gts.sort_by_key(|g| g.img);
             dts.sort_by_key(|d| d.img);
-            eval_category(gts, dts, s)
+            eval_category(&gts, &dts, s)
         })
         .collect();
 
+    // pycocotools' layouts, written in order: for each (t, r, k) the category's 4 x M run.
     const T: usize = NUM_IOU_THRESHOLDS;
     const R: usize = NUM_RECALL_THRESHOLDS;
     const M: usize = MAX_DETS.len();
+    let mut precision = Vec::with_capacity(T * R * k_count * 4 * M);
+    let mut recall = Vec::with_capacity(T * k_count * 4 * M);
+    for t in 0..T {
+        for r in 0..R {
+            for res in &per_category {
+                let run = (t * R + r) * 4 * M;
+                precision.extend_from_slice(&res.precision[run..run + 4 * M]);
+            }
+        }
+        for res in &per_category {
+            recall.extend_from_slice(&res.recall[t * 4 * M..(t + 1) * 4 * M]);
+        }
+    }
+    drop(per_category);
     let mut out = CocoEval {
         cat_ids: categories.ids,
         num_images: images.ids.len(),
-        precision: vec![-1.0; T * R * k_count * 4 * M],
-        recall: vec![-1.0; T * k_count * 4 * M],
+        precision,
+        recall,
         summary: CocoSummary::from_array([-1.0; 12]),
     };
-    for (k, res) in per_category.iter().enumerate() {
-        for t in 0..T {
-            for a in 0..4 {
-                for m in 0..M {
-                    let ri = out.r_index(t, k, a, m);
-                    out.recall[ri] = res.recall[(t * 4 + a) * M + m];
-                    for r in 0..R {
-                        let pi = out.p_index(t, r, k, a, m);
-                        out.precision[pi] = res.precision[((t * R + r) * 4 + a) * M + m];
-                    }
-                }
-            }
-        }
-    }
     let mut stats = [0.0; 12];
     for (s, (is_ap, iou, area, max_det, _)) in stats.iter_mut().zip(SUMMARY_ROWS) {
         *s = out.summarize_one(is_ap, iou, area, max_det);

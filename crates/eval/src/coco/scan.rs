@@ -15,16 +15,20 @@
 
 use super::CocoDetection;
 
-/// Documents at least this long per part are scanned in parts, one per rayon thread (a part
-/// of 1 MiB is ~11,000 detections; below that the split costs more than it saves).
+/// Documents at least this long per part are scanned in parts (a part of 1 MiB is ~11,000
+/// detections; below that the split costs more than it saves).
 const PART_MIN_BYTES: usize = 1 << 20;
+/// Parts per rayon thread: several, so that the threads stay busy to the end when other work
+/// shares the pool (`ardet eval` parses the ground truth beside the results).
+const PARTS_PER_THREAD: usize = 4;
 
 /// The detections of `text`, or `None` where this scanner does not read it (module docs).
 ///
 /// A long document is cut into parts at detection boundaries and the parts are scanned at
 /// once ([`results_in_parts`]); the result is the same as scanning it whole.
 pub(super) fn results(text: &str) -> Option<Vec<CocoDetection>> {
-    let parts = (text.len() / PART_MIN_BYTES).clamp(1, rayon::current_num_threads());
+    let parts =
+        (text.len() / PART_MIN_BYTES).clamp(1, PARTS_PER_THREAD * rayon::current_num_threads());
     results_in_parts(text, parts)
 }
 
