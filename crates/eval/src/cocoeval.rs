@@ -422,7 +422,12 @@ impl CocoEval {
             .collect();
         let a = area.index();
         let k_count = self.cat_ids.len();
-        let mut vals = Vec::new();
+        let per_t = if is_ap {
+            NUM_RECALL_THRESHOLDS * k_count
+        } else {
+            k_count
+        };
+        let mut vals = Vec::with_capacity(ts.len() * per_t * ms.len());
         // C order of s[t][:, :, aind, mind] (AP) or s[t][:, aind, mind] (AR).
         for &t in &ts {
             if is_ap {

@@ -27,12 +27,13 @@ fn pairwise_sum(a: &[f64]) -> f64 {
     } else if n <= 128 {
         let mut r = [a[0], a[1], a[2], a[3], a[4], a[5], a[6], a[7]];
         let whole = n - n % 8;
-        let mut i = 8;
-        while i < whole {
-            for (j, rj) in r.iter_mut().enumerate() {
-                *rj += a[i + j];
+        // Eight independent accumulators, each adding its lane in order (bounds-check free,
+        // so the compiler keeps them in vector registers; the additions are numpy's, in
+        // numpy's order).
+        for chunk in a[8..whole].chunks_exact(8) {
+            for (rj, &x) in r.iter_mut().zip(chunk) {
+                *rj += x;
             }
-            i += 8;
         }
         let mut res = ((r[0] + r[1]) + (r[2] + r[3])) + ((r[4] + r[5]) + (r[6] + r[7]));
         for &x in &a[whole..] {
