@@ -726,10 +726,9 @@ fn interpolated_precisions(
         pr[t].clear();
     }
     // The false positives at threshold t so far are the detections seen that are neither a
-    // true positive nor ignored there: `fp[t] = seen − tp[t] − ignored[t]`, counted without a
-    // loop over the thresholds for each detection (ignored ones are rare).
-    // A detection ignored at every threshold (unmatched and outside the area range: the
-    // common case) counts once in `ignored_everywhere`, not per threshold.
+    // true positive nor ignored there: `fp[t] = seen − tp[t] − ignored[t]`. A detection
+    // ignored at every threshold (unmatched and outside the area range: the common case)
+    // counts once in `ignored_everywhere`; only the others loop over the thresholds.
     const EVERY: u16 = (1 << T) - 1;
     let mut tp = [0u32; T];
     let mut n_ignored = [0u32; T];
